@@ -1,0 +1,9 @@
+"""FRAC: host side of the fuzzy robust-adaptive active-suspension controller.
+
+Modules are named for what they hold: ``calibration`` (the one parameter file),
+``plant`` (the 7-DOF full car), ``road`` (road profiles), ``fam`` (exact Mamdani
+inference), ``controllers`` (float reference controllers), ``metrics`` (ride and
+handling figures), ``simulate`` (closed-loop runs) and ``cli`` (the ``frac`` command).
+"""
+
+__version__ = "0.1.0"

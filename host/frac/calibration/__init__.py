@@ -1,0 +1,440 @@
+"""The calibration file: vehicle, actuator, timing, sensor and controller parameters.
+
+One TOML file (``default.toml`` beside this module, or a user's copy) is the single
+source of these facts. Python reads it here; ``tools/gen_calibration.py`` turns the
+same file into ``firmware/generated/frac_calibration.h``.
+
+Every error in the file is reported as one :class:`CalibrationError` whose message
+names the key and what is wrong with it.
+"""
+
+from __future__ import annotations
+
+import math
+import tomllib
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+DEFAULT_CALIBRATION_PATH = Path(__file__).with_name("default.toml")
+CORNERS = ("FL", "FR", "RL", "RR")
+SCHEMA_VERSION = 1
+
+
+class CalibrationError(ValueError):
+    """A calibration file that cannot be used; the message is one line naming the key."""
+
+
+Triangle = tuple[float, float, float]
+
+
+@dataclass(frozen=True)
+class Vehicle:
+    """Appendix C full-car parameters (SI units, corners FL, FR, RL, RR)."""
+
+    sprung_mass_kg: float
+    pitch_inertia_kg_m2: float
+    roll_inertia_kg_m2: float
+    unsprung_mass_kg: tuple[float, float, float, float]
+    damping_n_s_per_m: tuple[float, float, float, float]
+    stiffness_n_per_m: tuple[float, float, float, float]
+    tyre_stiffness_n_per_m: tuple[float, float, float, float]
+    cg_to_front_axle_m: float
+    cg_to_rear_axle_m: float
+    cg_to_left_side_m: float
+    cg_to_right_side_m: float
+    speed_m_per_s: float
+    gravity_m_per_s2: float
+
+    @property
+    def wheelbase_m(self) -> float:
+        return self.cg_to_front_axle_m + self.cg_to_rear_axle_m
+
+    @property
+    def corner_longitudinal_m(self) -> tuple[float, float, float, float]:
+        """Signed longitudinal arm of each corner (+a front, -b rear)."""
+        a, b = self.cg_to_front_axle_m, self.cg_to_rear_axle_m
+        return (a, a, -b, -b)
+
+    @property
+    def corner_lateral_m(self) -> tuple[float, float, float, float]:
+        """Signed lateral arm of each corner (-c left, +d right), Appendix A."""
+        c, d = self.cg_to_left_side_m, self.cg_to_right_side_m
+        return (-c, d, -c, d)
+
+    def static_sprung_share_kg(self) -> tuple[float, float, float, float]:
+        """Each corner's static share of the sprung mass (lever rule on a and b, c and d)."""
+        a, b = self.cg_to_front_axle_m, self.cg_to_rear_axle_m
+        c, d = self.cg_to_left_side_m, self.cg_to_right_side_m
+        front, rear = b / (a + b), a / (a + b)
+        left, right = d / (c + d), c / (c + d)
+        m = self.sprung_mass_kg
+        return (m * front * left, m * front * right, m * rear * left, m * rear * right)
+
+    def static_tyre_load_n(self) -> tuple[float, float, float, float]:
+        """Static vertical tyre load per corner: sprung share plus unsprung mass, times g."""
+        share = self.static_sprung_share_kg()
+        g = self.gravity_m_per_s2
+        return tuple((s + mu) * g for s, mu in zip(share, self.unsprung_mass_kg))  # type: ignore[return-value]
+
+
+@dataclass(frozen=True)
+class Actuator:
+    force_limit_n: float
+
+
+@dataclass(frozen=True)
+class Timing:
+    control_rate_hz: float
+    plant_substeps: int
+
+    @property
+    def control_period_s(self) -> float:
+        return 1.0 / self.control_rate_hz
+
+
+@dataclass(frozen=True)
+class SensorRanges:
+    deflection_range_m: float
+    deflection_rate_range_m_per_s: float
+    velocity_range_m_per_s: float
+
+
+@dataclass(frozen=True)
+class FuzzySchedule:
+    """Table 1: single-input Mamdani scheduling of lambda and K_D from -de/dt / e."""
+
+    SF1_per_s: float
+    SF2_KD: float
+    SF2_lambda: float
+    input_sets: dict[str, Triangle]
+    lambda_sets: dict[str, Triangle]
+    kd_sets: dict[str, Triangle]
+    rules: dict[str, tuple[str, str]]  # input set -> (lambda set, K_D set)
+
+
+@dataclass(frozen=True)
+class FracGains:
+    """Appendix B gains and the bounds this project adds (docs/control-law.md)."""
+
+    reference_time_constant_s: float
+    eps_d: float
+    eps_p: float
+    alpha1: float
+    gamma: float
+    psi: float
+    B1: float
+    rho_hat_initial: float
+    rho_hat_max: float
+    rho_hat_leakage_per_s: float
+    sigma_integral_max_m: float
+    nominal_stiffness_n_per_m: tuple[float, float, float, float]
+    nominal_damping_n_s_per_m: tuple[float, float, float, float]
+    nominal_mass_kg: tuple[float, float, float, float]
+    fixed_kd_n_s_per_m: float
+    fixed_lambda_per_s: float
+    schedule: FuzzySchedule
+
+
+@dataclass(frozen=True)
+class FlcParams:
+    """Appendix D classical two-input Mamdani FLC."""
+
+    error_range_m: float
+    error_rate_range_m_per_s: float
+    force_range_n: float
+    rules: tuple[tuple[str, ...], ...]
+    input_sets: dict[str, Triangle]
+    output_sets: dict[str, Triangle]
+
+
+@dataclass(frozen=True)
+class PidParams:
+    kp_n_per_m: float
+    ki_n_per_m_s: float
+    kd_n_s_per_m: float
+    integral_limit_m_s: float
+
+
+@dataclass(frozen=True)
+class Calibration:
+    vehicle: Vehicle
+    actuator: Actuator
+    timing: Timing
+    sensors: SensorRanges
+    frac: FracGains
+    flc: FlcParams
+    pid: PidParams
+    source: str = field(default="", compare=False)
+
+
+# ---------------------------------------------------------------------------
+# Parsing with one-line errors
+
+
+class _Table:
+    """A TOML table with its dotted path, so every error names the full key."""
+
+    def __init__(self, data: dict[str, Any], path: str) -> None:
+        self.data = data
+        self.path = path
+        self.used: set[str] = set()
+
+    def _key(self, name: str) -> str:
+        return f"{self.path}.{name}" if self.path else name
+
+    def raw(self, name: str) -> Any:
+        if name not in self.data:
+            raise CalibrationError(f"missing key '{self._key(name)}'")
+        self.used.add(name)
+        return self.data[name]
+
+    def table(self, name: str) -> _Table:
+        value = self.raw(name)
+        if not isinstance(value, dict):
+            raise CalibrationError(f"'{self._key(name)}' must be a table")
+        return _Table(value, self._key(name))
+
+    def number(self, name: str, *, positive: bool = False, non_negative: bool = False) -> float:
+        value = self.raw(name)
+        if isinstance(value, bool) or not isinstance(value, (int, float)):
+            raise CalibrationError(f"'{self._key(name)}' must be a number, got {value!r}")
+        value = float(value)
+        if not math.isfinite(value):
+            raise CalibrationError(f"'{self._key(name)}' must be finite, got {value!r}")
+        if positive and value <= 0.0:
+            raise CalibrationError(f"'{self._key(name)}' must be > 0, got {value!r}")
+        if non_negative and value < 0.0:
+            raise CalibrationError(f"'{self._key(name)}' must be >= 0, got {value!r}")
+        return value
+
+    def corners(self, name: str, *, positive: bool = True) -> tuple[float, float, float, float]:
+        value = self.raw(name)
+        if not isinstance(value, list) or len(value) != 4:
+            raise CalibrationError(f"'{self._key(name)}' must be a list of 4 numbers (FL, FR, RL, RR)")
+        out = []
+        for i, item in enumerate(value):
+            if isinstance(item, bool) or not isinstance(item, (int, float)) or not math.isfinite(item):
+                raise CalibrationError(f"'{self._key(name)}[{i}]' must be a finite number, got {item!r}")
+            if positive and item <= 0.0:
+                raise CalibrationError(f"'{self._key(name)}[{i}]' must be > 0, got {item!r}")
+            out.append(float(item))
+        return (out[0], out[1], out[2], out[3])
+
+    def corners_or(self, name: str, keyword: str, default: tuple[float, float, float, float]) -> tuple[float, float, float, float]:
+        value = self.raw(name)
+        if value == keyword:
+            return default
+        if isinstance(value, str):
+            raise CalibrationError(f"'{self._key(name)}' must be \"{keyword}\" or a list of 4 numbers, got {value!r}")
+        return self.corners(name)
+
+    def triangles(self, name: str) -> dict[str, Triangle]:
+        sets = self.table(name)
+        if not sets.data:
+            raise CalibrationError(f"'{sets.path}' must define at least one fuzzy set")
+        out: dict[str, Triangle] = {}
+        for set_name, value in sets.data.items():
+            key = f"{sets.path}.{set_name}"
+            if not isinstance(value, list) or len(value) != 3 or not all(
+                isinstance(v, (int, float)) and not isinstance(v, bool) and math.isfinite(v) for v in value
+            ):
+                raise CalibrationError(f"'{key}' must be a triangle [left, peak, right] of 3 numbers")
+            left, peak, right = (float(v) for v in value)
+            if not left <= peak <= right or left == right:
+                raise CalibrationError(f"'{key}' must satisfy left <= peak <= right and left < right, got {value}")
+            out[set_name] = (left, peak, right)
+            sets.used.add(set_name)
+        return out
+
+    def check_unknown(self) -> None:
+        unknown = sorted(set(self.data) - self.used)
+        if unknown:
+            raise CalibrationError(f"unknown key '{self._key(unknown[0])}'")
+
+
+def _parse_vehicle(t: _Table) -> Vehicle:
+    v = Vehicle(
+        sprung_mass_kg=t.number("sprung_mass_kg", positive=True),
+        pitch_inertia_kg_m2=t.number("pitch_inertia_kg_m2", positive=True),
+        roll_inertia_kg_m2=t.number("roll_inertia_kg_m2", positive=True),
+        unsprung_mass_kg=t.corners("unsprung_mass_kg"),
+        damping_n_s_per_m=t.corners("damping_n_s_per_m", positive=False),
+        stiffness_n_per_m=t.corners("stiffness_n_per_m"),
+        tyre_stiffness_n_per_m=t.corners("tyre_stiffness_n_per_m"),
+        cg_to_front_axle_m=t.number("cg_to_front_axle_m", positive=True),
+        cg_to_rear_axle_m=t.number("cg_to_rear_axle_m", positive=True),
+        cg_to_left_side_m=t.number("cg_to_left_side_m", positive=True),
+        cg_to_right_side_m=t.number("cg_to_right_side_m", positive=True),
+        speed_m_per_s=t.number("speed_m_per_s", positive=True),
+        gravity_m_per_s2=t.number("gravity_m_per_s2", positive=True),
+    )
+    if any(c < 0 for c in v.damping_n_s_per_m):
+        raise CalibrationError("'vehicle.damping_n_s_per_m' must be >= 0 at every corner")
+    t.check_unknown()
+    return v
+
+
+def _parse_schedule(t: _Table) -> FuzzySchedule:
+    input_sets = t.triangles("input_sets")
+    lambda_sets = t.triangles("lambda_sets")
+    kd_sets = t.triangles("kd_sets")
+    rules_raw = t.raw("rules")
+    if not isinstance(rules_raw, dict):
+        raise CalibrationError(f"'{t.path}.rules' must be a table: input set -> [lambda set, K_D set]")
+    rules: dict[str, tuple[str, str]] = {}
+    for name in input_sets:
+        if name not in rules_raw:
+            raise CalibrationError(f"'{t.path}.rules' has no rule for input set '{name}'")
+        pair = rules_raw[name]
+        if not isinstance(pair, list) or len(pair) != 2 or not all(isinstance(p, str) for p in pair):
+            raise CalibrationError(f"'{t.path}.rules.{name}' must be [lambda set, K_D set]")
+        lam, kd = pair
+        if lam not in lambda_sets:
+            raise CalibrationError(f"'{t.path}.rules.{name}' names unknown lambda set '{lam}'")
+        if kd not in kd_sets:
+            raise CalibrationError(f"'{t.path}.rules.{name}' names unknown K_D set '{kd}'")
+        rules[name] = (lam, kd)
+    extra = sorted(set(rules_raw) - set(input_sets))
+    if extra:
+        raise CalibrationError(f"'{t.path}.rules.{extra[0]}' names an unknown input set")
+    _check_input_partition(input_sets, f"{t.path}.input_sets")
+    sched = FuzzySchedule(
+        SF1_per_s=t.number("SF1_per_s", positive=True),
+        SF2_KD=t.number("SF2_KD", positive=True),
+        SF2_lambda=t.number("SF2_lambda", positive=True),
+        input_sets=input_sets,
+        lambda_sets=lambda_sets,
+        kd_sets=kd_sets,
+        rules=rules,
+    )
+    t.check_unknown()
+    return sched
+
+
+def _check_input_partition(sets: dict[str, Triangle], key: str) -> None:
+    """Input sets must cover the normalised universe [-1, 1] (some set fires everywhere)."""
+    for i in range(2001):
+        x = -1.0 + i * 0.001
+        if not any(_triangle_membership(x, tri) > 0.0 for tri in sets.values()):
+            raise CalibrationError(f"'{key}' leaves input {x:+.3f} with no firing set")
+
+
+def _triangle_membership(x: float, tri: Triangle) -> float:
+    left, peak, right = tri
+    if x < left or x > right:
+        return 0.0
+    if x <= peak:
+        return 1.0 if peak == left else (x - left) / (peak - left)
+    return 1.0 if right == peak else (right - x) / (right - peak)
+
+
+def _parse_frac(t: _Table, vehicle: Vehicle) -> FracGains:
+    gains = FracGains(
+        reference_time_constant_s=t.number("reference_time_constant_s", positive=True),
+        eps_d=t.number("eps_d", positive=True),
+        eps_p=t.number("eps_p", positive=True),
+        alpha1=t.number("alpha1", non_negative=True),
+        gamma=t.number("gamma", positive=True),
+        psi=t.number("psi"),
+        B1=t.number("B1", non_negative=True),
+        rho_hat_initial=t.number("rho_hat_initial", non_negative=True),
+        rho_hat_max=t.number("rho_hat_max", non_negative=True),
+        rho_hat_leakage_per_s=t.number("rho_hat_leakage_per_s", non_negative=True),
+        sigma_integral_max_m=t.number("sigma_integral_max_m", positive=True),
+        nominal_stiffness_n_per_m=t.corners_or("nominal_stiffness_n_per_m", "vehicle", vehicle.stiffness_n_per_m),
+        nominal_damping_n_s_per_m=t.corners_or("nominal_damping_n_s_per_m", "vehicle", vehicle.damping_n_s_per_m),
+        nominal_mass_kg=t.corners_or("nominal_mass_kg", "static-share", vehicle.static_sprung_share_kg()),
+        fixed_kd_n_s_per_m=t.number("fixed_kd_n_s_per_m", positive=True),
+        fixed_lambda_per_s=t.number("fixed_lambda_per_s", positive=True),
+        schedule=_parse_schedule(t.table("schedule")),
+    )
+    if gains.rho_hat_initial > gains.rho_hat_max:
+        raise CalibrationError("'frac.rho_hat_initial' must not exceed 'frac.rho_hat_max'")
+    t.check_unknown()
+    return gains
+
+
+def _parse_flc(t: _Table) -> FlcParams:
+    input_sets = t.triangles("input_sets")
+    output_sets = t.triangles("output_sets")
+    rules_raw = t.raw("rules")
+    n = len(input_sets)
+    if not isinstance(rules_raw, list) or len(rules_raw) != n:
+        raise CalibrationError(f"'{t.path}.rules' must be a {n}x{n} table (rows e, columns de/dt)")
+    rows: list[tuple[str, ...]] = []
+    for i, row in enumerate(rules_raw):
+        if not isinstance(row, list) or len(row) != n:
+            raise CalibrationError(f"'{t.path}.rules[{i}]' must have {n} entries")
+        for j, name in enumerate(row):
+            if name not in output_sets:
+                raise CalibrationError(f"'{t.path}.rules[{i}][{j}]' names unknown output set {name!r}")
+        rows.append(tuple(row))
+    _check_input_partition(input_sets, f"{t.path}.input_sets")
+    flc = FlcParams(
+        error_range_m=t.number("error_range_m", positive=True),
+        error_rate_range_m_per_s=t.number("error_rate_range_m_per_s", positive=True),
+        force_range_n=t.number("force_range_n", positive=True),
+        rules=tuple(rows),
+        input_sets=input_sets,
+        output_sets=output_sets,
+    )
+    t.check_unknown()
+    return flc
+
+
+def parse_calibration(data: dict[str, Any], source: str = "<dict>") -> Calibration:
+    """Validate a decoded TOML document and build a :class:`Calibration`."""
+    root = _Table(data, "")
+    version = root.raw("schema_version")
+    if version != SCHEMA_VERSION:
+        raise CalibrationError(f"'schema_version' must be {SCHEMA_VERSION}, got {version!r}")
+    vehicle = _parse_vehicle(root.table("vehicle"))
+    act_t = root.table("actuator")
+    actuator = Actuator(force_limit_n=act_t.number("force_limit_n", positive=True))
+    act_t.check_unknown()
+    tim_t = root.table("timing")
+    rate = tim_t.number("control_rate_hz", positive=True)
+    sub = tim_t.raw("plant_substeps")
+    if isinstance(sub, bool) or not isinstance(sub, int) or sub < 1:
+        raise CalibrationError(f"'timing.plant_substeps' must be an integer >= 1, got {sub!r}")
+    timing = Timing(control_rate_hz=rate, plant_substeps=sub)
+    tim_t.check_unknown()
+    sen_t = root.table("sensors")
+    sensors = SensorRanges(
+        deflection_range_m=sen_t.number("deflection_range_m", positive=True),
+        deflection_rate_range_m_per_s=sen_t.number("deflection_rate_range_m_per_s", positive=True),
+        velocity_range_m_per_s=sen_t.number("velocity_range_m_per_s", positive=True),
+    )
+    sen_t.check_unknown()
+    frac = _parse_frac(root.table("frac"), vehicle)
+    flc = _parse_flc(root.table("flc"))
+    pid_t = root.table("pid")
+    pid = PidParams(
+        kp_n_per_m=pid_t.number("kp_n_per_m", non_negative=True),
+        ki_n_per_m_s=pid_t.number("ki_n_per_m_s", non_negative=True),
+        kd_n_s_per_m=pid_t.number("kd_n_s_per_m", non_negative=True),
+        integral_limit_m_s=pid_t.number("integral_limit_m_s", positive=True),
+    )
+    pid_t.check_unknown()
+    root.check_unknown()
+    return Calibration(vehicle, actuator, timing, sensors, frac, flc, pid, source=source)
+
+
+def load_calibration(path: str | Path | None = None) -> Calibration:
+    """Load and validate a calibration TOML file (the packaged default when ``path`` is None)."""
+    p = Path(path) if path is not None else DEFAULT_CALIBRATION_PATH
+    try:
+        text = p.read_text(encoding="utf-8")
+    except FileNotFoundError:
+        raise CalibrationError(f"calibration file not found: {p}") from None
+    except OSError as exc:
+        raise CalibrationError(f"cannot read calibration file {p}: {exc.strerror}") from None
+    try:
+        data = tomllib.loads(text)
+    except tomllib.TOMLDecodeError as exc:
+        raise CalibrationError(f"{p}: not valid TOML: {exc}") from None
+    try:
+        return parse_calibration(data, source=str(p))
+    except CalibrationError as exc:
+        raise CalibrationError(f"{p}: {exc}") from None
