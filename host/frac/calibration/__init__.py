@@ -75,7 +75,7 @@ class Vehicle:
         """Static vertical tyre load per corner: sprung share plus unsprung mass, times g."""
         share = self.static_sprung_share_kg()
         g = self.gravity_m_per_s2
-        return tuple((s + mu) * g for s, mu in zip(share, self.unsprung_mass_kg))  # type: ignore[return-value]
+        return tuple((s + mu) * g for s, mu in zip(share, self.unsprung_mass_kg, strict=True))  # type: ignore[return-value]
 
 
 @dataclass(frozen=True)
@@ -221,7 +221,9 @@ class _Table:
             out.append(float(item))
         return (out[0], out[1], out[2], out[3])
 
-    def corners_or(self, name: str, keyword: str, default: tuple[float, float, float, float]) -> tuple[float, float, float, float]:
+    def corners_or(
+        self, name: str, keyword: str, default: tuple[float, float, float, float]
+    ) -> tuple[float, float, float, float]:
         value = self.raw(name)
         if value == keyword:
             return default
@@ -236,8 +238,10 @@ class _Table:
         out: dict[str, Triangle] = {}
         for set_name, value in sets.data.items():
             key = f"{sets.path}.{set_name}"
-            if not isinstance(value, list) or len(value) != 3 or not all(
-                isinstance(v, (int, float)) and not isinstance(v, bool) and math.isfinite(v) for v in value
+            if (
+                not isinstance(value, list)
+                or len(value) != 3
+                or not all(isinstance(v, (int, float)) and not isinstance(v, bool) and math.isfinite(v) for v in value)
             ):
                 raise CalibrationError(f"'{key}' must be a triangle [left, peak, right] of 3 numbers")
             left, peak, right = (float(v) for v in value)

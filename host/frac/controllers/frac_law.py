@@ -1,0 +1,241 @@
+"""The fuzzy robust-adaptive law (paper eqs. 3–15, 36, Table 1): the float reference.
+
+This module is the executable form of docs/control-law.md section 3 and the reference the
+fixed-point C library (firmware/src/frac_law.c) is held against. Each corner is controlled
+independently from its own deflection, deflection rate and upper-end velocity.
+"""
+
+from __future__ import annotations
+
+from typing import NamedTuple
+
+import numpy as np
+from numba import njit
+
+from frac.calibration import Calibration
+from frac.controllers.base import N_CORNERS, Controller, ControllerError
+from frac.controllers.reference import filter_coefficient, tracking_errors
+from frac.fam import ScheduleFam, schedule_eval, schedule_input
+
+MODE_PASSIVE = 0
+MODE_FIXED = 1
+MODE_FUZZY = 2
+MODES = {"passive": MODE_PASSIVE, "fixed": MODE_FIXED, "fuzzy": MODE_FUZZY}
+
+
+class FracLawParams(NamedTuple):
+    """Everything the kernel needs, as plain numbers and arrays (numba-friendly)."""
+
+    period_s: float
+    tau_s: float
+    beta: float
+    eps_d: float
+    eps_p: float
+    alpha1: float
+    gamma: float
+    psi: float
+    B1: float
+    rho_hat_initial: float
+    rho_hat_max: float
+    rho_leak_per_s: float
+    sigma_integral_max_m: float
+    force_limit_n: float
+    fixed_kd: float
+    fixed_lambda: float
+    K0: np.ndarray  # (4,) N/m
+    C0: np.ndarray  # (4,) N s/m
+    M0: np.ndarray  # (4,) kg
+    sf1: float
+    sf2_lambda: float
+    sf2_kd: float
+    input_sets: np.ndarray
+    lambda_sets: np.ndarray
+    kd_sets: np.ndarray
+    rule_lambda: np.ndarray
+    rule_kd: np.ndarray
+
+    @classmethod
+    def from_calibration(cls, cal: Calibration) -> FracLawParams:
+        g = cal.frac
+        fam = ScheduleFam.from_calibration(g.schedule)
+        T = cal.timing.control_period_s
+        return cls(
+            period_s=T,
+            tau_s=g.reference_time_constant_s,
+            beta=filter_coefficient(T, g.reference_time_constant_s),
+            eps_d=g.eps_d,
+            eps_p=g.eps_p,
+            alpha1=g.alpha1,
+            gamma=g.gamma,
+            psi=g.psi,
+            B1=g.B1,
+            rho_hat_initial=g.rho_hat_initial,
+            rho_hat_max=g.rho_hat_max,
+            rho_leak_per_s=g.rho_hat_leakage_per_s,
+            sigma_integral_max_m=g.sigma_integral_max_m,
+            force_limit_n=cal.actuator.force_limit_n,
+            fixed_kd=g.fixed_kd_n_s_per_m,
+            fixed_lambda=g.fixed_lambda_per_s,
+            K0=np.array(g.nominal_stiffness_n_per_m),
+            C0=np.array(g.nominal_damping_n_s_per_m),
+            M0=np.array(g.nominal_mass_kg),
+            sf1=fam.sf1_per_s,
+            sf2_lambda=fam.sf2_lambda,
+            sf2_kd=fam.sf2_kd,
+            input_sets=fam.input_sets,
+            lambda_sets=fam.lambda_sets,
+            kd_sets=fam.kd_sets,
+            rule_lambda=fam.rule_lambda,
+            rule_kd=fam.rule_kd,
+        )
+
+
+@njit(cache=True, inline="always")
+def _sat(s: float) -> float:
+    if s > 1.0:
+        return 1.0
+    if s < -1.0:
+        return -1.0
+    return s
+
+
+@njit(cache=True)
+def frac_law_step(
+    p: FracLawParams,
+    mode: int,
+    delta: np.ndarray,
+    delta_dot: np.ndarray,
+    v: np.ndarray,
+    q: np.ndarray,
+    r: np.ndarray,
+    rho_hat: np.ndarray,
+    sigma_int: np.ndarray,
+    force: np.ndarray,
+    diag: np.ndarray,
+) -> None:
+    """One period for every corner of every car (arrays ``(n, 4)``); states updated in place.
+
+    ``diag[k, i, :]`` receives σ, λ, K_D, ρ̂_d, the unsaturated force and the scheduling input z.
+    """
+    hl = np.zeros(p.lambda_sets.shape[0])
+    hk = np.zeros(p.kd_sets.shape[0])
+    n_cars = delta.shape[0]
+    for k in range(n_cars):
+        for i in range(delta.shape[1]):
+            d = delta[k, i]
+            dd = delta_dot[k, i]
+            vi = v[k, i]
+            x_t, x_t_dot, xd_ddot = tracking_errors(d, dd, vi, q[k, i], r[k, i], p.tau_s)
+            z = schedule_input(x_t, x_t_dot, p.sf1)
+            if mode == MODE_FUZZY:
+                lam_raw, kd_raw = schedule_eval(
+                    z, p.input_sets, p.lambda_sets, p.kd_sets, p.rule_lambda, p.rule_kd, hl, hk
+                )
+                lam = p.sf2_lambda * lam_raw
+                kd = p.sf2_kd * kd_raw
+            else:
+                lam = p.fixed_lambda
+                kd = p.fixed_kd
+            sigma = x_t_dot + lam * x_t
+            xr_ddot = xd_ddot + lam * x_t_dot
+            n_yr = np.sqrt(d * d + dd * dd + xr_ddot * xr_ddot)
+            w = n_yr * abs(sigma)
+            rho = rho_hat[k, i]
+            u_nominal = p.K0[i] * d + p.C0[i] * dd + p.M0[i] * xr_ddot
+            u_p = rho * n_yr * _sat(n_yr * sigma / p.eps_p)
+            e_s = np.exp(-p.gamma * sigma_int[k, i])
+            rho_d = p.B1 * abs(sigma) + (p.psi * p.psi / p.gamma) * (e_s - e_s * e_s)
+            u_d = rho_d * _sat(sigma / p.eps_d)
+            u = u_nominal + u_p + u_d + kd * sigma
+            if mode == MODE_PASSIVE:
+                out = 0.0
+            elif u > p.force_limit_n:
+                out = p.force_limit_n
+            elif u < -p.force_limit_n:
+                out = -p.force_limit_n
+            else:
+                out = u
+            force[k, i] = out
+            diag[k, i, 0] = sigma
+            diag[k, i, 1] = lam
+            diag[k, i, 2] = kd
+            diag[k, i, 3] = rho_d
+            diag[k, i, 4] = u
+            diag[k, i, 5] = z
+            # state updates, after the output (docs/control-law.md section 3)
+            if mode != MODE_PASSIVE:
+                if w > p.eps_p:
+                    rho += p.period_s * p.alpha1 * w
+                rho -= p.period_s * p.rho_leak_per_s * rho
+                if rho > p.rho_hat_max:
+                    rho = p.rho_hat_max
+                rho_hat[k, i] = rho
+                s_new = sigma_int[k, i] + p.period_s * abs(sigma)
+                sigma_int[k, i] = s_new if s_new < p.sigma_integral_max_m else p.sigma_integral_max_m
+            q[k, i] += p.beta * (vi - q[k, i])
+            r[k, i] += p.beta * (d - r[k, i])
+
+
+DIAG_NAMES = ("sigma_m_s", "lambda_per_s", "kd_n_s_per_m", "rho_d_n", "force_unsat_n", "schedule_input")
+
+
+class FracController(Controller):
+    """Float reference of the fuzzy robust-adaptive controller.
+
+    ``mode``: ``"fuzzy"`` (Table 1 scheduling, default), ``"fixed"`` (calibration's fixed
+    λ and K_D) or ``"passive"`` (0 N; filters keep running so a later switch is bumpless).
+    """
+
+    name = "frac"
+
+    def __init__(self, cal: Calibration, n_cars: int = 1, mode: str = "fuzzy") -> None:
+        super().__init__(n_cars)
+        self.params = FracLawParams.from_calibration(cal)
+        self.set_mode(mode)
+        shape = (self.n_cars, N_CORNERS)
+        self.q = np.zeros(shape)
+        self.r = np.zeros(shape)
+        self.rho_hat = np.full(shape, self.params.rho_hat_initial)
+        self.sigma_integral = np.zeros(shape)
+        self._force = np.zeros(shape)
+        self._diag = np.zeros((*shape, len(DIAG_NAMES)))
+
+    def set_mode(self, mode: str) -> None:
+        if mode not in MODES:
+            raise ControllerError(f"unknown FRAC mode {mode!r}; choose one of {', '.join(MODES)}")
+        self.mode = mode
+        self._mode_code = MODES[mode]
+
+    def reset_adaptation(self) -> None:
+        """Tester command "reset adaptation": ρ̂ back to ρ̂(0), ∫|σ|dt to 0; filters kept."""
+        self.rho_hat[:] = self.params.rho_hat_initial
+        self.sigma_integral[:] = 0.0
+
+    def reset(self) -> None:
+        self.q[:] = 0.0
+        self.r[:] = 0.0
+        self.reset_adaptation()
+
+    def step(
+        self, deflection_m: np.ndarray, deflection_rate_m_s: np.ndarray, upper_velocity_m_s: np.ndarray
+    ) -> np.ndarray:
+        self._check_shape(deflection_m, deflection_rate_m_s, upper_velocity_m_s)
+        frac_law_step(
+            self.params,
+            self._mode_code,
+            deflection_m,
+            deflection_rate_m_s,
+            upper_velocity_m_s,
+            self.q,
+            self.r,
+            self.rho_hat,
+            self.sigma_integral,
+            self._force,
+            self._diag,
+        )
+        return self._force.copy()
+
+    def diagnostics(self) -> dict[str, np.ndarray]:
+        out = {name: self._diag[:, :, j].copy() for j, name in enumerate(DIAG_NAMES)}
+        out["rho_hat"] = self.rho_hat.copy()
+        return out
