@@ -115,7 +115,7 @@ def frac_law_step(
 ) -> None:
     """One period for every corner of every car (arrays ``(n, 4)``); states updated in place.
 
-    ``diag[k, i, :]`` receives σ, λ, K_D, ρ̂_d, the unsaturated force and the scheduling input z.
+    ``diag[k, i, :]`` receives the signals named in :data:`DIAG_NAMES`, in that order.
     """
     hl = np.zeros(p.lambda_sets.shape[0])
     hk = np.zeros(p.kd_sets.shape[0])
@@ -162,6 +162,9 @@ def frac_law_step(
             diag[k, i, 3] = rho_d
             diag[k, i, 4] = u
             diag[k, i, 5] = z
+            diag[k, i, 6] = x_t
+            diag[k, i, 7] = x_t_dot
+            diag[k, i, 8] = xr_ddot
             # state updates, after the output (docs/control-law.md section 3)
             if mode != MODE_PASSIVE:
                 if w > p.eps_p:
@@ -176,7 +179,17 @@ def frac_law_step(
             r[k, i] += p.beta * (d - r[k, i])
 
 
-DIAG_NAMES = ("sigma_m_s", "lambda_per_s", "kd_n_s_per_m", "rho_d_n", "force_unsat_n", "schedule_input")
+DIAG_NAMES = (
+    "sigma_m_s",
+    "lambda_per_s",
+    "kd_n_s_per_m",
+    "rho_d_n",
+    "force_unsat_n",
+    "schedule_input",
+    "x_tilde_m",
+    "x_tilde_dot_m_s",
+    "xr_ddot_m_s2",
+)
 
 
 class FracController(Controller):
