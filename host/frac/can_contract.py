@@ -1,0 +1,597 @@
+"""The FRAC CAN contract in Python: the DBC, its checks, and frame encode/decode helpers.
+
+One source of truth: ``dbc/frac.dbc`` in the repository (docs/can-contract.md). It is
+not copied into the package. :func:`default_dbc_path` finds it, in this order:
+
+1. the environment variable ``FRAC_DBC`` (a file path);
+2. ``<repo>/dbc/frac.dbc`` next to this source tree (editable install, or run from source);
+3. ``dbc/frac.dbc`` in the current directory or any parent (non-editable install used
+   inside a checkout, as CI does).
+
+Every helper also takes an explicit ``dbc_path``.
+
+Physical -> raw is cantools' own rule: ``raw = round((value - offset) / factor)`` in
+IEEE double arithmetic with Python's round-half-to-even (so 2.5e-6 m on a 5e-6 m
+factor gives raw 0, 7.5e-6 m gives 2, and 0.00015 m/s on 1e-4 gives 1 because the
+quotient is 1.4999999999999998). The raw value is then saturated to the signal's
+bit range. A signal is *out of range* when its transmitted raw value lies outside
+the raw image of the declared ``[min, max]``; the sender and the receiver see the
+same verdict. Every frame gets its alive counter and CRC (see :mod:`frac.crc8`).
+"""
+
+from __future__ import annotations
+
+import enum
+import functools
+import math
+import os
+from collections.abc import Iterator, Mapping, Sequence
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import cantools
+from cantools.database.can import Database, Message, Signal
+
+from frac.crc8 import frame_crc
+
+CORNERS = ("FL", "FR", "RL", "RR")
+DBC_ENV_VAR = "FRAC_DBC"
+CRC_SIGNAL = "Crc"  # bits 0..7 (byte 0), unsigned, every message
+COUNTER_SIGNAL = "Counter"  # bits 8..11 (byte 1, low nibble), unsigned, every message
+CRC_START_BIT, CRC_LENGTH = 0, 8
+COUNTER_START_BIT, COUNTER_LENGTH = 8, 4
+COUNTER_MODULO = 16  # alive counter 0..15, wraps 15 -> 0
+MAX_PAYLOAD_BYTES = 8
+
+SENSOR_MESSAGES = {corner: f"Sensor{corner}" for corner in CORNERS}
+ACTUATOR_MESSAGE = "ActuatorCmd"
+STATUS_MESSAGE = "EcuStatus"
+RHO_HAT_MESSAGE = "EcuRhoHat"
+RHO_HAT_D_MESSAGE = "EcuRhoHatD"
+TESTER_MESSAGE = "TesterCmd"
+MODE_REQUEST_KEEP = 3  # TesterCmd.ModeRequest raw value: leave the mode unchanged
+
+
+class CanContractError(ValueError):
+    """Bad input to a contract helper, or a DBC that cannot be found; one line."""
+
+
+class Mode(enum.IntEnum):
+    """Control mode, raw value of EcuStatus.Mode and TesterCmd.ModeRequest."""
+
+    PASSIVE = 0
+    FRAC_FIXED = 1
+    FRAC_FUZZY = 2
+
+
+# --------------------------------------------------------------------------- DBC
+
+
+def default_dbc_path() -> Path:
+    """Locate ``dbc/frac.dbc`` (FRAC_DBC, then the source tree, then cwd and its parents)."""
+    env = os.environ.get(DBC_ENV_VAR)
+    if env:
+        path = Path(env)
+        if not path.is_file():
+            raise CanContractError(f"{DBC_ENV_VAR}={env} is not a file")
+        return path
+    candidates = [Path(__file__).resolve().parents[2] / "dbc" / "frac.dbc"]
+    cwd = Path.cwd().resolve()
+    candidates += [d / "dbc" / "frac.dbc" for d in (cwd, *cwd.parents)]
+    for path in candidates:
+        if path.is_file():
+            return path
+    raise CanContractError(
+        f"dbc/frac.dbc not found: pass dbc_path, set {DBC_ENV_VAR}, or run inside the FRAC repository"
+    )
+
+
+@functools.lru_cache(maxsize=8)
+def _load_cached(path: str) -> Database:
+    db = cantools.database.load_file(path, database_format="dbc", strict=True)
+    assert isinstance(db, Database)
+    return db
+
+
+def load_database(dbc_path: str | Path | None = None) -> Database:
+    """The contract DBC loaded by cantools in strict mode (cached per resolved path)."""
+    path = Path(dbc_path) if dbc_path is not None else default_dbc_path()
+    if not path.is_file():
+        raise CanContractError(f"DBC file {path} does not exist")
+    return _load_cached(str(path.resolve()))
+
+
+def raw_limits(signal: Signal) -> tuple[int, int]:
+    """Smallest and largest raw integer the signal's bits can carry."""
+    if signal.is_signed:
+        return -(1 << (signal.length - 1)), (1 << (signal.length - 1)) - 1
+    return 0, (1 << signal.length) - 1
+
+
+def signal_bits(signal: Signal) -> list[int]:
+    """Payload bit positions (byte * 8 + bit-in-byte, LSB = 0) the signal occupies."""
+    if signal.byte_order == "little_endian":
+        return [signal.start + i for i in range(signal.length)]
+    bits, pos = [], signal.start  # Motorola: start is the MSB, sawtooth numbering
+    for _ in range(signal.length):
+        bits.append(pos)
+        pos = pos + 15 if pos % 8 == 0 else pos - 1
+    return bits
+
+
+def declared_raw_range(signal: Signal) -> tuple[float, float]:
+    """The declared [min, max] mapped to raw units, unrounded."""
+    if signal.minimum is None or signal.maximum is None:
+        raise CanContractError(f"signal {signal.name} has no declared minimum/maximum")
+    scale, offset = float(signal.conversion.scale), float(signal.conversion.offset)
+    ends = sorted(((signal.minimum - offset) / scale, (signal.maximum - offset) / scale))
+    return ends[0], ends[1]
+
+
+def _check_signal(message: Message, signal: Signal) -> list[str]:
+    where = f"{message.name}.{signal.name}"
+    problems: list[str] = []
+    if signal.is_float:
+        problems.append(f"{where}: float signals are not allowed (the ECU codec is integer-only)")
+    if signal.minimum is None or signal.maximum is None:
+        return [*problems, f"{where}: declared minimum/maximum missing"]
+    if signal.minimum > signal.maximum:
+        problems.append(f"{where}: minimum {signal.minimum} > maximum {signal.maximum}")
+    lo, hi = raw_limits(signal)
+    for label, raw in zip(("minimum", "maximum"), declared_raw_range(signal), strict=True):
+        if not lo <= round(raw) <= hi:
+            problems.append(f"{where}: declared {label} needs raw {raw:.6g}, bits hold {lo}..{hi}")
+        elif abs(raw - round(raw)) > 1e-6:
+            problems.append(f"{where}: declared {label} is not on the factor grid (raw {raw:.9g})")
+    for raw_choice in (signal.choices or {}):
+        if not lo <= int(raw_choice) <= hi:
+            problems.append(f"{where}: value-table entry {raw_choice} outside raw {lo}..{hi}")
+    return problems
+
+
+def _check_e2e_signal(message: Message, name: str, start: int, length: int) -> list[str]:
+    try:
+        signal = message.get_signal_by_name(name)
+    except KeyError:
+        return [f"{message.name}: no {name} signal"]
+    if (signal.start, signal.length, signal.byte_order, signal.is_signed) != (start, length, "little_endian", False):
+        return [f"{message.name}.{name}: must be unsigned little-endian bits {start}|{length}"]
+    if (signal.conversion.scale, signal.conversion.offset) != (1, 0):
+        return [f"{message.name}.{name}: must have factor 1, offset 0"]
+    return []
+
+
+def _check_timing(message: Message) -> list[str]:
+    if message.send_type == "Cyclic":
+        if not message.cycle_time:
+            return [f"{message.name}: cyclic message without GenMsgCycleTime"]
+        return []
+    if message.send_type == "Spontaneous":
+        if not message_period_ms(message):
+            return [f"{message.name}: spontaneous message without GenMsgDelayTime (minimum gap)"]
+        return []
+    return [f"{message.name}: GenMsgSendType must be Cyclic or Spontaneous, is {message.send_type}"]
+
+
+def contract_violations(db: Database) -> list[str]:
+    """Every way ``db`` breaks the contract rules (empty list = conforming).
+
+    Checked per message: standard 11-bit ID, 2..8 payload bytes, one sender, Crc and
+    Counter at their fixed positions, a cycle time (or minimum gap), no two signals on
+    one bit, no bit beyond the payload; per signal: integer, declared min/max present,
+    representable by the raw bits and on the factor grid.
+    """
+    problems: list[str] = []
+    for message in db.messages:
+        if message.is_extended_frame or message.frame_id > 0x7FF:
+            problems.append(f"{message.name}: ID 0x{message.frame_id:X} is not an 11-bit standard ID")
+        if not 2 <= message.length <= MAX_PAYLOAD_BYTES:
+            problems.append(f"{message.name}: payload {message.length} bytes, contract allows 2..8")
+        if len(message.senders) != 1:
+            problems.append(f"{message.name}: needs exactly one sender, has {message.senders}")
+        problems += _check_e2e_signal(message, CRC_SIGNAL, CRC_START_BIT, CRC_LENGTH)
+        problems += _check_e2e_signal(message, COUNTER_SIGNAL, COUNTER_START_BIT, COUNTER_LENGTH)
+        problems += _check_timing(message)
+        owner: dict[int, str] = {}
+        for signal in message.signals:
+            for bit in signal_bits(signal):
+                if not 0 <= bit < 8 * message.length:
+                    problems.append(f"{message.name}.{signal.name}: bit {bit} beyond {message.length}-byte payload")
+                    break
+                if bit in owner:
+                    problems.append(f"{message.name}: {signal.name} overlaps {owner[bit]} at bit {bit}")
+                    break
+                owner[bit] = signal.name
+            problems += _check_signal(message, signal)
+    return problems
+
+
+def message_period_ms(message: Message) -> float | None:
+    """Cycle time (cyclic) or declared minimum gap GenMsgDelayTime (spontaneous), in ms."""
+    if message.send_type == "Cyclic":
+        return float(message.cycle_time) if message.cycle_time else None
+    attr = message.dbc.attributes.get("GenMsgDelayTime") if message.dbc else None
+    return float(attr.value) if attr is not None and attr.value else None
+
+
+def uses_bit_rate_switch(message: Message) -> bool:
+    """True when the message is CAN FD with CANFD_BRS = 1."""
+    if not message.is_fd or message.dbc is None:
+        return False
+    attr = message.dbc.attributes.get("CANFD_BRS")
+    if attr is not None:
+        return int(attr.value) == 1
+    definition = message.dbc.attribute_definitions.get("CANFD_BRS") if message.dbc.attribute_definitions else None
+    return definition is not None and str(definition.default_value) == "1"
+
+
+# ------------------------------------------------------------------ counters
+
+
+def counter_next(counter: int) -> int:
+    """The alive counter after ``counter``: +1, wrapping 15 -> 0."""
+    return (_check_counter(counter) + 1) % COUNTER_MODULO
+
+
+def counter_delta(previous: int, current: int) -> int:
+    """Frames advanced from ``previous`` to ``current``, 0..15 (0 = repeated frame)."""
+    return (_check_counter(current) - _check_counter(previous)) % COUNTER_MODULO
+
+
+def _check_counter(counter: int) -> int:
+    if isinstance(counter, bool) or not isinstance(counter, int) or not 0 <= counter < COUNTER_MODULO:
+        raise CanContractError(f"alive counter {counter!r} is not an int in 0..{COUNTER_MODULO - 1}")
+    return counter
+
+
+# ------------------------------------------------------------------ generic frames
+
+
+@dataclass(frozen=True)
+class EncodedFrame:
+    """A frame ready to send. Unpacks as ``arbitration_id, data = frame``.
+
+    ``out_of_range``: signals whose transmitted value is outside the declared range;
+    ``saturated``: the subset clipped to the signal's raw bit range.
+    """
+
+    arbitration_id: int
+    data: bytes
+    is_fd: bool
+    bitrate_switch: bool
+    out_of_range: tuple[str, ...] = ()
+    saturated: tuple[str, ...] = ()
+
+    def __iter__(self) -> Iterator[Any]:
+        return iter((self.arbitration_id, self.data))
+
+    def to_can_message(self) -> Any:
+        """A python-can ``can.Message`` (standard ID, FD/BRS flags from the DBC)."""
+        import can
+
+        return can.Message(
+            arbitration_id=self.arbitration_id,
+            data=self.data,
+            is_extended_id=False,
+            is_fd=self.is_fd,
+            bitrate_switch=self.bitrate_switch,
+        )
+
+
+@dataclass(frozen=True)
+class DecodedFrame:
+    """A received frame: raw integers, physical values (raw * factor + offset), E2E verdict."""
+
+    message: str
+    raw: dict[str, int]
+    physical: dict[str, float]
+    counter: int
+    crc_ok: bool
+    out_of_range: tuple[str, ...]
+
+
+def physical_to_raw(signal: Signal, value: float) -> tuple[int, bool]:
+    """cantools' rounding of ``value`` to raw, then saturation: (raw, saturated)."""
+    if isinstance(value, bool):
+        value = int(value)
+    if not isinstance(value, int | float) or not math.isfinite(value):
+        raise CanContractError(f"signal {signal.name}: value {value!r} is not a finite number")
+    raw = int(signal.conversion.numeric_scaled_to_raw(value))
+    lo, hi = raw_limits(signal)
+    clipped = min(max(raw, lo), hi)
+    return clipped, clipped != raw
+
+
+def raw_out_of_range(signal: Signal, raw: int) -> bool:
+    """True when ``raw`` decodes outside the signal's declared [min, max]."""
+    if signal.minimum is None or signal.maximum is None:
+        return False
+    lo, hi = declared_raw_range(signal)
+    return raw < round(lo) or raw > round(hi)
+
+
+def _message(name: str, dbc_path: str | Path | None) -> Message:
+    return load_database(dbc_path).get_message_by_name(name)
+
+
+def encode_frame(
+    message_name: str, values: Mapping[str, float], counter: int, *, dbc_path: str | Path | None = None
+) -> EncodedFrame:
+    """Encode ``values`` (physical, every signal except Crc and Counter) with counter and CRC."""
+    message = _message(message_name, dbc_path)
+    wanted = {s.name for s in message.signals} - {CRC_SIGNAL, COUNTER_SIGNAL}
+    if set(values) != wanted:
+        missing, extra = sorted(wanted - set(values)), sorted(set(values) - wanted)
+        raise CanContractError(f"{message_name}: missing signals {missing}, unknown signals {extra}")
+    raw: dict[str, int] = {CRC_SIGNAL: 0, COUNTER_SIGNAL: _check_counter(counter)}
+    out_of_range, saturated = [], []
+    for name, value in values.items():
+        signal = message.get_signal_by_name(name)
+        raw[name], clipped = physical_to_raw(signal, value)
+        if clipped:
+            saturated.append(name)
+        if raw_out_of_range(signal, raw[name]):
+            out_of_range.append(name)
+    data = message.encode(raw, scaling=False, strict=False)
+    raw[CRC_SIGNAL] = frame_crc(message.frame_id, data)
+    data = message.encode(raw, scaling=False, strict=False)
+    return EncodedFrame(
+        arbitration_id=message.frame_id,
+        data=bytes(data),
+        is_fd=message.is_fd,
+        bitrate_switch=uses_bit_rate_switch(message),
+        out_of_range=tuple(out_of_range),
+        saturated=tuple(saturated),
+    )
+
+
+def decode_frame(message_name: str, data: bytes | bytearray, *, dbc_path: str | Path | None = None) -> DecodedFrame:
+    """Decode a payload of ``message_name``; checks the length, reports CRC and range."""
+    message = _message(message_name, dbc_path)
+    if len(data) != message.length:
+        raise CanContractError(f"{message_name}: payload is {len(data)} bytes, DBC says {message.length}")
+    decoded = message.decode(bytes(data), decode_choices=False, scaling=False)
+    if not isinstance(decoded, dict):  # only container messages decode to a list
+        raise CanContractError(f"{message_name}: not a plain signal message")
+    raw = {name: int(value) for name, value in decoded.items()}  # type: ignore[arg-type]
+    physical: dict[str, float] = {}
+    out_of_range = []
+    for signal in message.signals:
+        physical[signal.name] = float(raw[signal.name] * signal.conversion.scale + signal.conversion.offset)
+        if raw_out_of_range(signal, raw[signal.name]):
+            out_of_range.append(signal.name)
+    return DecodedFrame(
+        message=message_name,
+        raw=raw,
+        physical=physical,
+        counter=raw[COUNTER_SIGNAL],
+        crc_ok=frame_crc(message.frame_id, data) == raw[CRC_SIGNAL],
+        out_of_range=tuple(out_of_range),
+    )
+
+
+def message_for_id(arbitration_id: int, *, dbc_path: str | Path | None = None) -> str:
+    """The DBC message name of a CAN ID."""
+    try:
+        return load_database(dbc_path).get_message_by_frame_id(arbitration_id).name
+    except KeyError:
+        raise CanContractError(f"CAN ID 0x{arbitration_id:X} is not in the contract DBC") from None
+
+
+def arbitration_id(message_name: str, *, dbc_path: str | Path | None = None) -> int:
+    """The CAN ID of a DBC message."""
+    try:
+        return _message(message_name, dbc_path).frame_id
+    except KeyError:
+        raise CanContractError(f"message {message_name!r} is not in the contract DBC") from None
+
+
+# ------------------------------------------------------------------ typed frames
+
+
+def _corner_message(corner: str) -> str:
+    if corner not in SENSOR_MESSAGES:
+        raise CanContractError(f"corner {corner!r} is not one of {', '.join(CORNERS)}")
+    return SENSOR_MESSAGES[corner]
+
+
+def _four(values: Sequence[Any], what: str) -> tuple[Any, ...]:
+    if len(values) != len(CORNERS):
+        raise CanContractError(f"{what}: need 4 values (FL, FR, RL, RR), got {len(values)}")
+    return tuple(values)
+
+
+def _mode(value: object, what: str) -> Mode:
+    if isinstance(value, bool) or not isinstance(value, int) or value not in Mode._value2member_map_:
+        raise CanContractError(f"{what}: {value!r} is not a Mode ({', '.join(m.name for m in Mode)})")
+    return Mode(value)
+
+
+def _flag(value: object, what: str) -> int:
+    if not isinstance(value, bool | int) or value not in (0, 1):
+        raise CanContractError(f"{what}: {value!r} is not a bool")
+    return int(value)
+
+
+@dataclass(frozen=True)
+class SensorFrame:
+    """One corner's measurements as received (SensorFL..SensorRR)."""
+
+    corner: str
+    deflection_m: float  # x - x0, up positive
+    deflection_rate_m_s: float
+    velocity_m_s: float  # upper-end vertical velocity
+    fault: bool
+    counter: int
+    crc_ok: bool
+    out_of_range: tuple[str, ...]
+
+
+def encode_sensor_frame(
+    corner: str,
+    deflection_m: float,
+    deflection_rate_m_s: float,
+    velocity_m_s: float,
+    counter: int,
+    fault: bool = False,
+    *,
+    dbc_path: str | Path | None = None,
+) -> EncodedFrame:
+    """A corner sensor frame; values beyond the bits saturate (see ``saturated``)."""
+    values = {
+        "Deflection": deflection_m,
+        "DeflectionRate": deflection_rate_m_s,
+        "Velocity": velocity_m_s,
+        "SensorFault": _flag(fault, "fault"),
+    }
+    return encode_frame(_corner_message(corner), values, counter, dbc_path=dbc_path)
+
+
+def decode_sensor_frame(
+    arbitration_id: int, data: bytes | bytearray, *, dbc_path: str | Path | None = None
+) -> SensorFrame:
+    """Decode a sensor frame by its CAN ID (any of the four corners)."""
+    name = message_for_id(arbitration_id, dbc_path=dbc_path)
+    corners = {v: k for k, v in SENSOR_MESSAGES.items()}
+    if name not in corners:
+        raise CanContractError(f"CAN ID 0x{arbitration_id:X} is {name}, not a sensor frame")
+    f = decode_frame(name, data, dbc_path=dbc_path)
+    p = f.physical
+    return SensorFrame(
+        corners[name], p["Deflection"], p["DeflectionRate"], p["Velocity"],
+        bool(f.raw["SensorFault"]), f.counter, f.crc_ok, f.out_of_range,
+    )
+
+
+@dataclass(frozen=True)
+class ActuatorCommand:
+    """The ECU's force command, corners FL, FR, RL, RR."""
+
+    forces_n: tuple[float, float, float, float]
+    counter: int
+    crc_ok: bool
+    out_of_range: tuple[str, ...] = ()
+
+
+def encode_actuator_frame(
+    forces_n: Sequence[float], counter: int, *, dbc_path: str | Path | None = None
+) -> EncodedFrame:
+    """The ActuatorCmd frame for four forces (N, rounded to 1 N half-to-even)."""
+    values = dict(zip((f"Force{c}" for c in CORNERS), _four(forces_n, "forces_n"), strict=True))
+    return encode_frame(ACTUATOR_MESSAGE, values, counter, dbc_path=dbc_path)
+
+
+def decode_actuator_frame(data: bytes | bytearray, *, dbc_path: str | Path | None = None) -> ActuatorCommand:
+    """Decode an ActuatorCmd payload."""
+    f = decode_frame(ACTUATOR_MESSAGE, data, dbc_path=dbc_path)
+    forces = tuple(f.physical[f"Force{c}"] for c in CORNERS)
+    return ActuatorCommand(forces, f.counter, f.crc_ok, f.out_of_range)  # type: ignore[arg-type]
+
+
+@dataclass(frozen=True)
+class EcuStatus:
+    """EcuStatus: active mode, per-corner fault and force-saturation flags (FL, FR, RL, RR)."""
+
+    mode: Mode | int  # an int only if the ECU sent the undefined raw value 3
+    corner_fault: tuple[bool, bool, bool, bool]
+    force_saturated: tuple[bool, bool, bool, bool]
+    cycle_counter: int
+    counter: int
+    crc_ok: bool
+
+
+def encode_ecu_status(
+    mode: Mode,
+    corner_fault: Sequence[bool],
+    force_saturated: Sequence[bool],
+    cycle_counter: int,
+    counter: int,
+    *,
+    dbc_path: str | Path | None = None,
+) -> EncodedFrame:
+    """The EcuStatus frame (cycle_counter: control steps since start, 0..2^32-1)."""
+    if not isinstance(cycle_counter, int) or not 0 <= cycle_counter < 1 << 32:
+        raise CanContractError(f"cycle_counter {cycle_counter!r} is not an int in 0..2^32-1")
+    values: dict[str, float] = {"Mode": _mode(mode, "mode").value, "CycleCounter": cycle_counter}
+    for c, fault, sat in zip(CORNERS, _four(corner_fault, "corner_fault"), _four(force_saturated, "force_saturated"),
+                             strict=True):
+        values[f"CornerFault{c}"] = _flag(fault, f"corner_fault {c}")
+        values[f"ForceSat{c}"] = _flag(sat, f"force_saturated {c}")
+    return encode_frame(STATUS_MESSAGE, values, counter, dbc_path=dbc_path)
+
+
+def decode_ecu_status(data: bytes | bytearray, *, dbc_path: str | Path | None = None) -> EcuStatus:
+    """Decode an EcuStatus payload."""
+    f = decode_frame(STATUS_MESSAGE, data, dbc_path=dbc_path)
+    raw_mode = f.raw["Mode"]
+    mode: Mode | int = Mode(raw_mode) if raw_mode in Mode._value2member_map_ else raw_mode
+    return EcuStatus(
+        mode,
+        tuple(bool(f.raw[f"CornerFault{c}"]) for c in CORNERS),  # type: ignore[arg-type]
+        tuple(bool(f.raw[f"ForceSat{c}"]) for c in CORNERS),  # type: ignore[arg-type]
+        f.raw["CycleCounter"], f.counter, f.crc_ok,
+    )
+
+
+@dataclass(frozen=True)
+class CornerEstimates:
+    """Per-corner adaptation estimates (EcuRhoHat: rho_hat; EcuRhoHatD: rho_hat_d in N)."""
+
+    values: tuple[float, float, float, float]
+    counter: int
+    crc_ok: bool
+    out_of_range: tuple[str, ...] = ()
+
+
+def _estimates_signals(message_name: str) -> tuple[str, ...]:
+    prefix = "RhoHatD" if message_name == RHO_HAT_D_MESSAGE else "RhoHat"
+    return tuple(f"{prefix}{c}" for c in CORNERS)
+
+
+def encode_rho_hat(
+    rho_hat: Sequence[float], counter: int, *, d: bool = False, dbc_path: str | Path | None = None
+) -> EncodedFrame:
+    """EcuRhoHat (``d=False``: rho_hat, factor 0.005) or EcuRhoHatD (``d=True``: rho_hat_d, 0.01 N)."""
+    name = RHO_HAT_D_MESSAGE if d else RHO_HAT_MESSAGE
+    values = dict(zip(_estimates_signals(name), _four(rho_hat, "rho_hat"), strict=True))
+    return encode_frame(name, values, counter, dbc_path=dbc_path)
+
+
+def decode_rho_hat(
+    data: bytes | bytearray, *, d: bool = False, dbc_path: str | Path | None = None
+) -> CornerEstimates:
+    """Decode EcuRhoHat (``d=False``) or EcuRhoHatD (``d=True``)."""
+    name = RHO_HAT_D_MESSAGE if d else RHO_HAT_MESSAGE
+    f = decode_frame(name, data, dbc_path=dbc_path)
+    values = tuple(f.physical[s] for s in _estimates_signals(name))
+    return CornerEstimates(values, f.counter, f.crc_ok, f.out_of_range)  # type: ignore[arg-type]
+
+
+@dataclass(frozen=True)
+class TesterCommand:
+    """TesterCmd: requested mode (None = keep) and adaptation reset."""
+
+    mode: Mode | None
+    reset_adaptation: bool
+    counter: int
+    crc_ok: bool
+
+
+def encode_tester_command(
+    mode: Mode | None, reset_adaptation: bool, counter: int, *, dbc_path: str | Path | None = None
+) -> EncodedFrame:
+    """The TesterCmd frame; ``mode=None`` sends KEEP (mode unchanged)."""
+    values = {
+        "ModeRequest": MODE_REQUEST_KEEP if mode is None else _mode(mode, "mode").value,
+        "ResetAdaptation": _flag(reset_adaptation, "reset_adaptation"),
+    }
+    return encode_frame(TESTER_MESSAGE, values, counter, dbc_path=dbc_path)
+
+
+def decode_tester_command(data: bytes | bytearray, *, dbc_path: str | Path | None = None) -> TesterCommand:
+    """Decode a TesterCmd payload."""
+    f = decode_frame(TESTER_MESSAGE, data, dbc_path=dbc_path)
+    raw_mode = f.raw["ModeRequest"]
+    mode = None if raw_mode == MODE_REQUEST_KEEP else Mode(raw_mode)
+    return TesterCommand(mode, bool(f.raw["ResetAdaptation"]), f.counter, f.crc_ok)
