@@ -1,0 +1,95 @@
+# FRAC C tests.
+#
+# No-float guard tests (cmake -P scripts: they only compile, run nm and read
+# files, so they run in host AND cross builds):
+#   nofloat_scan_library            token scan of firmware/{src,include,generated}: 0 lines
+#   nofloat_scan_detects_float      the scan finds exactly the 3 bad lines of bad_float.c
+#   nofloat_scan_ignores_comments   the scan finds nothing in nofloat_clean_fixture.c
+#   nofloat_guard_rejects_double    frac_core's own flags reject bad_float.c
+#   symbol_policy_selftest          the undefined-symbol policy rejects/accepts known names
+#   frac_core_symbols_clean         frac_core needs no float/libm/heap symbols
+# cmocka tests (host builds only):
+#   test_fixed                      frac_fixed.h sweeps, boundaries, flags
+#
+# Extension point: tests/c/codec.cmake (another engineer's) is included last;
+# there FRAC_HOST_TESTS tells whether cmocka tests are built, and
+# frac_add_cmocka_test(<name> SOURCES <files...> [LIBS <libs...>]) adds one.
+
+set(_frac_cmake ${PROJECT_SOURCE_DIR}/cmake)
+
+set(_frac_scan_list "")
+foreach(_d IN LISTS FRAC_NOFLOAT_SCAN_DIRS)
+    list(APPEND _frac_scan_list "${FRAC_SOURCE_ROOT}/${_d}")
+endforeach()
+string(JOIN "|" _frac_scan_paths_abs ${_frac_scan_list})
+
+add_test(NAME nofloat_scan_library
+    COMMAND ${CMAKE_COMMAND} "-DFRAC_SCAN_PATHS=${_frac_scan_paths_abs}" -DFRAC_SCAN_EXPECT_LINES=0
+            -P ${_frac_cmake}/frac_check_nofloat_tokens.cmake)
+add_test(NAME nofloat_scan_detects_float
+    COMMAND ${CMAKE_COMMAND} -DFRAC_SCAN_PATHS=${CMAKE_CURRENT_SOURCE_DIR}/bad_float.c
+            -DFRAC_SCAN_EXPECT_LINES=3 -P ${_frac_cmake}/frac_check_nofloat_tokens.cmake)
+add_test(NAME nofloat_scan_ignores_comments
+    COMMAND ${CMAKE_COMMAND} -DFRAC_SCAN_PATHS=${CMAKE_CURRENT_SOURCE_DIR}/nofloat_clean_fixture.c
+            -DFRAC_SCAN_EXPECT_LINES=0 -P ${_frac_cmake}/frac_check_nofloat_tokens.cmake)
+add_test(NAME symbol_policy_selftest
+    COMMAND ${CMAKE_COMMAND} -DFRAC_SELFTEST=ON -P ${_frac_cmake}/frac_check_symbols.cmake)
+
+if(CMAKE_NM)
+    list(GET FRAC_CORE_SOURCES 0 _frac_control_source)
+    add_test(NAME nofloat_guard_rejects_double
+        COMMAND ${CMAKE_COMMAND}
+                -DFRAC_CONFIG=${PROJECT_BINARY_DIR}/frac_core_compile.cmake
+                -DFRAC_GOOD=${_frac_control_source}
+                -DFRAC_BAD=${CMAKE_CURRENT_SOURCE_DIR}/bad_float.c
+                -DFRAC_WORK=${CMAKE_CURRENT_BINARY_DIR}/nofloat_guard
+                -P ${_frac_cmake}/frac_check_nofloat_compile.cmake)
+    add_test(NAME frac_core_symbols_clean
+        COMMAND ${CMAKE_COMMAND} -DFRAC_NM=${CMAKE_NM} -DFRAC_FILE=$<TARGET_FILE:frac_core>
+                -P ${_frac_cmake}/frac_check_symbols.cmake)
+endif()
+
+# --- cmocka tests (host only) ------------------------------------------------
+set(FRAC_HOST_TESTS FALSE)
+if(NOT CMAKE_CROSSCOMPILING)
+    find_package(PkgConfig QUIET)
+    if(PKG_CONFIG_FOUND)
+        pkg_check_modules(CMOCKA QUIET IMPORTED_TARGET cmocka)
+    endif()
+    if(TARGET PkgConfig::CMOCKA)
+        set(_frac_cmocka PkgConfig::CMOCKA)
+    else()
+        find_path(FRAC_CMOCKA_INCLUDE_DIR cmocka.h)
+        find_library(FRAC_CMOCKA_LIBRARY cmocka)
+        if(NOT FRAC_CMOCKA_INCLUDE_DIR OR NOT FRAC_CMOCKA_LIBRARY)
+            message(FATAL_ERROR "FRAC: cmocka not found (install libcmocka-dev, or configure with "
+                                "-DFRAC_BUILD_TESTS=OFF)")
+        endif()
+        add_library(frac_cmocka INTERFACE IMPORTED)
+        set_target_properties(frac_cmocka PROPERTIES
+            INTERFACE_INCLUDE_DIRECTORIES "${FRAC_CMOCKA_INCLUDE_DIR}"
+            INTERFACE_LINK_LIBRARIES "${FRAC_CMOCKA_LIBRARY}")
+        set(_frac_cmocka frac_cmocka)
+    endif()
+    set_property(GLOBAL PROPERTY FRAC_CMOCKA_TARGET ${_frac_cmocka})
+    # libm for the double references (tests only; the library never links it)
+    find_library(FRAC_LIBM m)
+    set(FRAC_HOST_TESTS TRUE)
+
+    function(frac_add_cmocka_test name)
+        cmake_parse_arguments(PARSE_ARGV 1 _t "" "" "SOURCES;LIBS")
+        get_property(_cmocka GLOBAL PROPERTY FRAC_CMOCKA_TARGET)
+        add_executable(${name} ${_t_SOURCES})
+        target_include_directories(${name} PRIVATE ${PROJECT_SOURCE_DIR}/tests/c)
+        target_link_libraries(${name} PRIVATE frac_core ${_cmocka} ${_t_LIBS})
+        if(FRAC_LIBM)
+            target_link_libraries(${name} PRIVATE ${FRAC_LIBM})
+        endif()
+        add_test(NAME ${name} COMMAND ${name})
+        set_tests_properties(${name} PROPERTIES TIMEOUT 300)
+    endfunction()
+
+    frac_add_cmocka_test(test_fixed SOURCES test_fixed.c)
+endif()
+
+include(${PROJECT_SOURCE_DIR}/tests/c/codec.cmake OPTIONAL)
