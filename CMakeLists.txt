@@ -3,7 +3,7 @@
 #   cmake -S . -B build/host && cmake --build build/host -j2 && ctest --test-dir build/host
 #   cmake -S . -B build/host-clang -DCMAKE_C_COMPILER=clang
 #   cmake -S . -B build/host-sanitize -DFRAC_SANITIZE=ON
-#   cmake -S . -B build/<target> -DCMAKE_TOOLCHAIN_FILE=cmake/toolchains/<file>.cmake
+#   cmake -S . -B build/<target> -DCMAKE_TOOLCHAIN_FILE=firmware/cmake/toolchains/<file>.cmake
 #
 # Targets:
 #   frac_core               static library of the portable core (host and cross)
@@ -30,8 +30,8 @@ endif()
 option(FRAC_SANITIZE "Host only: build every target with ASan + UBSan (-fno-sanitize-recover=all)" OFF)
 option(FRAC_BUILD_TESTS "Build the tests (cmocka tests on host builds only)" ON)
 
-include(${PROJECT_SOURCE_DIR}/cmake/frac_sources.cmake)
-include(${PROJECT_SOURCE_DIR}/cmake/frac_build_flags.cmake)
+include(${PROJECT_SOURCE_DIR}/firmware/cmake/frac_sources.cmake)
+include(${PROJECT_SOURCE_DIR}/firmware/cmake/frac_build_flags.cmake)
 
 # --- libraries ------------------------------------------------------------
 add_library(frac_core STATIC ${FRAC_CORE_SOURCES})
@@ -53,10 +53,10 @@ if(CMAKE_NM)
     add_custom_command(
         OUTPUT ${_frac_symbols_stamp}
         COMMAND ${CMAKE_COMMAND} -DFRAC_NM=${CMAKE_NM} -DFRAC_FILE=$<TARGET_FILE:frac_core>
-                -DFRAC_STAMP=${_frac_symbols_stamp} -P ${PROJECT_SOURCE_DIR}/cmake/frac_check_symbols.cmake
+                -DFRAC_STAMP=${_frac_symbols_stamp} -P ${PROJECT_SOURCE_DIR}/firmware/cmake/frac_check_symbols.cmake
         DEPENDS frac_core
-                ${PROJECT_SOURCE_DIR}/cmake/frac_check_symbols.cmake
-                ${PROJECT_SOURCE_DIR}/cmake/frac_symbol_policy.cmake
+                ${PROJECT_SOURCE_DIR}/firmware/cmake/frac_check_symbols.cmake
+                ${PROJECT_SOURCE_DIR}/firmware/cmake/frac_symbol_policy.cmake
         COMMENT "FRAC: frac_core must not need float, libm or heap symbols"
         VERBATIM
     )
@@ -66,7 +66,7 @@ else()
 endif()
 
 # Compiler and real flags of frac_core, for the no-float compile test
-# (cmake/frac_check_nofloat_compile.cmake).
+# (firmware/cmake/frac_check_nofloat_compile.cmake).
 string(TOUPPER "${CMAKE_BUILD_TYPE}" _frac_bt)
 set(_frac_c_flags "${CMAKE_C_FLAGS} ${CMAKE_C_FLAGS_${_frac_bt}}")
 if(CMAKE_C99_STANDARD_COMPILE_OPTION)

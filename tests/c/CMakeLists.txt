@@ -15,7 +15,7 @@
 # there FRAC_HOST_TESTS tells whether cmocka tests are built, and
 # frac_add_cmocka_test(<name> SOURCES <files...> [LIBS <libs...>]) adds one.
 
-set(_frac_cmake ${PROJECT_SOURCE_DIR}/cmake)
+set(_frac_cmake ${PROJECT_SOURCE_DIR}/firmware/cmake)
 
 set(_frac_scan_list "")
 foreach(_d IN LISTS FRAC_NOFLOAT_SCAN_DIRS)

@@ -1,6 +1,6 @@
 # CAN codec tests (cmocka): the cantools-generated codec firmware/generated/frac_can.c
 # and the E2E helpers firmware/src/frac_e2e.c against the shared vectors
-# tests/vectors/codec_vectors.h (tools/gen_codec_vectors.py).
+# tests/vectors/codec_vectors.h (python -m frac.codegen.codec_vectors).
 #
 # Included by the top-level CMakeLists.txt after enable_testing():
 #   include(${PROJECT_SOURCE_DIR}/tests/c/codec.cmake OPTIONAL)

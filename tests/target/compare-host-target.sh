@@ -86,8 +86,8 @@ if [ $do_build = 1 ]; then
 fi
 for t in "${targets[@]}"; do
     case "$t" in
-        cm4) tc="$root/cmake/toolchains/arm-none-eabi-cortex-m4.cmake" ;;
-        cm0) tc="$root/cmake/toolchains/arm-none-eabi-cortex-m0plus.cmake" ;;
+        cm4) tc="$root/firmware/cmake/toolchains/arm-none-eabi-cortex-m4.cmake" ;;
+        cm0) tc="$root/firmware/cmake/toolchains/arm-none-eabi-cortex-m0plus.cmake" ;;
         *) echo "unknown target $t (cm4, cm0)"; exit 2 ;;
     esac
     tdir="$build_root/target-$t"

@@ -2,7 +2,7 @@
 #
 # Stand-alone (from the repository root):
 #   cmake -S firmware/ports/cortex-m -B build/cm4 \
-#         -DCMAKE_TOOLCHAIN_FILE=cmake/toolchains/arm-none-eabi-cortex-m4.cmake
+#         -DCMAKE_TOOLCHAIN_FILE=firmware/cmake/toolchains/arm-none-eabi-cortex-m4.cmake
 #   cmake --build build/cm4 -j2 && ctest --test-dir build/cm4
 # Host twin (same runner and suites, stdio instead of semihosting):
 #   cmake -S firmware/ports/cortex-m -B build/cm-host && cmake --build build/cm-host -j2
@@ -18,7 +18,7 @@ cmake_minimum_required(VERSION 3.20)
 if(CMAKE_CURRENT_SOURCE_DIR STREQUAL CMAKE_SOURCE_DIR)
     # CMake resolves a relative CMAKE_TOOLCHAIN_FILE against the build and the
     # source directory; accept one relative to the repository root as well
-    # (cmake -S firmware/ports/cortex-m -DCMAKE_TOOLCHAIN_FILE=cmake/toolchains/...).
+    # (cmake -S firmware/ports/cortex-m -DCMAKE_TOOLCHAIN_FILE=firmware/cmake/toolchains/...).
     if(CMAKE_TOOLCHAIN_FILE AND NOT IS_ABSOLUTE "${CMAKE_TOOLCHAIN_FILE}"
        AND NOT EXISTS "${CMAKE_BINARY_DIR}/${CMAKE_TOOLCHAIN_FILE}"
        AND NOT EXISTS "${CMAKE_CURRENT_SOURCE_DIR}/${CMAKE_TOOLCHAIN_FILE}"
@@ -61,7 +61,7 @@ set(FRAC_ICOUNT_SHIFT 3 CACHE STRING "QEMU -icount shift used to run the images"
 
 if(FRAC_CM_CROSS)
     if(NOT FRAC_CPU)
-        message(FATAL_ERROR "Use cmake/toolchains/arm-none-eabi-cortex-m{4,0plus}.cmake (FRAC_CPU unset)")
+        message(FATAL_ERROR "Use firmware/cmake/toolchains/arm-none-eabi-cortex-m{4,0plus}.cmake (FRAC_CPU unset)")
     endif()
     if(NOT FRAC_QEMU_MACHINE)
         set(FRAC_QEMU_MACHINE mps2-an386)
@@ -91,12 +91,12 @@ endif()
 
 # --------------------------------------------------------------------------
 # The library under test
-#   FRAC_CORE_SOURCES from the command line, else from cmake/frac_sources.cmake
+#   FRAC_CORE_SOURCES from the command line, else from firmware/cmake/frac_sources.cmake
 #   (the project's one list of core sources), else every firmware/src/*.c.
 #   Inside the top-level project an existing frac_core target is reused.
 # --------------------------------------------------------------------------
-if(NOT DEFINED FRAC_CORE_SOURCES AND EXISTS "${FRAC_ROOT}/cmake/frac_sources.cmake")
-    include("${FRAC_ROOT}/cmake/frac_sources.cmake")
+if(NOT DEFINED FRAC_CORE_SOURCES AND EXISTS "${FRAC_ROOT}/firmware/cmake/frac_sources.cmake")
+    include("${FRAC_ROOT}/firmware/cmake/frac_sources.cmake")
 endif()
 if(NOT DEFINED FRAC_CORE_SOURCES)
     file(GLOB FRAC_CORE_SOURCES CONFIGURE_DEPENDS "${FRAC_ROOT}/firmware/src/*.c")

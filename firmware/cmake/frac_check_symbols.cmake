@@ -1,8 +1,8 @@
 # cmake -P script: fail if a library/object needs float, libm or heap symbols.
 #
 #   cmake -DFRAC_NM=<nm> -DFRAC_FILE=<lib.a|obj.o> [-DFRAC_STAMP=<file>] \
-#         -P cmake/frac_check_symbols.cmake
-#   cmake -DFRAC_SELFTEST=ON -P cmake/frac_check_symbols.cmake
+#         -P firmware/cmake/frac_check_symbols.cmake
+#   cmake -DFRAC_SELFTEST=ON -P firmware/cmake/frac_check_symbols.cmake
 #
 # With FRAC_STAMP the stamp file is written only on success, so a failing
 # check re-runs on the next build. FRAC_SELFTEST checks the policy itself

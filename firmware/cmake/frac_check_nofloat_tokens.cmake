@@ -1,7 +1,7 @@
 # cmake -P script: no-float guard (2), a token scan of the library sources.
 #
 #   cmake -DFRAC_SCAN_PATHS="<dir-or-file>|<dir-or-file>|..." \
-#         [-DFRAC_SCAN_EXPECT_LINES=<n>] -P cmake/frac_check_nofloat_tokens.cmake
+#         [-DFRAC_SCAN_EXPECT_LINES=<n>] -P firmware/cmake/frac_check_nofloat_tokens.cmake
 #
 # Scans every *.c, *.h and *.inc file under the given directories (and the
 # given files) for floating point outside comments, string literals and

@@ -3,7 +3,7 @@
 #
 #   cmake -DFRAC_CONFIG=<build>/frac_core_compile.cmake -DFRAC_GOOD=<core source>
 #         -DFRAC_BAD=tests/c/bad_float.c -DFRAC_WORK=<scratch dir>
-#         -P cmake/frac_check_nofloat_compile.cmake
+#         -P firmware/cmake/frac_check_nofloat_compile.cmake
 #
 # FRAC_CONFIG (written by the top-level CMakeLists.txt with file(GENERATE))
 # holds the compiler and the real flags of target frac_core: CMAKE_C_FLAGS,

@@ -16,8 +16,8 @@ or "tx" (ECU packs).
 
 Usage::
 
-    tools/gen_codec_vectors.py           # (re)write the two files
-    tools/gen_codec_vectors.py --check   # exit 1 if they differ from a fresh generation
+    python -m frac.codegen.codec_vectors           # (re)write the two files
+    python -m frac.codegen.codec_vectors --check   # exit 1 if they differ from a fresh generation
 """
 
 from __future__ import annotations
@@ -31,11 +31,11 @@ from typing import Any
 from frac import can_contract as cc
 from frac.crc8 import CRC8H2F_CHECK, CRC8H2F_INIT, CRC8H2F_POLY, CRC8H2F_XOR_OUT
 
-ROOT = Path(__file__).resolve().parents[1]
+ROOT = Path(__file__).resolve().parents[3]  # host/frac/codegen/ -> repository root
 DBC = ROOT / "dbc" / "frac.dbc"
 JSON_PATH = ROOT / "tests" / "vectors" / "codec_vectors.json"
 HEADER_PATH = ROOT / "tests" / "vectors" / "codec_vectors.h"
-GENERATOR = "tools/gen_codec_vectors.py"
+GENERATOR = "python -m frac.codegen.codec_vectors"
 MAX_SIGNALS = 16
 
 # (id, message, counter, physical values without Crc/Counter, note)

@@ -1,5 +1,5 @@
 # FRAC toolchain file: Cortex-M4 (ARMv7E-M), soft-float ABI, Thumb-2.
-#   cmake -S <src> -B build/cm4 -DCMAKE_TOOLCHAIN_FILE=cmake/toolchains/arm-none-eabi-cortex-m4.cmake
+#   cmake -S <src> -B build/cm4 -DCMAKE_TOOLCHAIN_FILE=firmware/cmake/toolchains/arm-none-eabi-cortex-m4.cmake
 # QEMU board used by the test harness: mps2-an386 (Cortex-M4, 25 MHz SysTick clock).
 set(FRAC_CPU "cortex-m4")
 set(FRAC_CPU_FLAGS "-mcpu=cortex-m4")

@@ -54,7 +54,7 @@ endif()
 # gcc on x86 rejects any float/double code under -mgeneral-regs-only
 # ("SSE register return with SSE disabled"). clang accepts the flag but lowers
 # float to soft-float library calls instead; those are caught by the
-# undefined-symbol policy (cmake/frac_symbol_policy.cmake), which runs on the
+# undefined-symbol policy (firmware/cmake/frac_symbol_policy.cmake), which runs on the
 # built library as part of the build (target frac_core_symbol_check).
 # Applied only on an x86 host build: the cross build must not get host flags.
 set(FRAC_NOFLOAT_FLAGS "")
