@@ -22,6 +22,7 @@ The kernels are compiled with numba; the Python classes below are thin, typed wr
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import NamedTuple
 
 import numpy as np
 from numba import njit
@@ -29,9 +30,13 @@ from numba import njit
 from frac.calibration import FlcParams, FuzzySchedule, Triangle
 
 __all__ = [
+    "CentroidScratch",
     "FlcFam",
     "ScheduleFam",
+    "centroid_with_scratch",
     "clipped_union_centroid",
+    "make_scratch",
+    "new_scratch",
     "schedule_input",
     "triangle_membership",
 ]
@@ -91,15 +96,46 @@ def _pieces(tri: np.ndarray, h: float, out: np.ndarray) -> int:
     return n
 
 
+class CentroidScratch(NamedTuple):
+    """Work arrays for :func:`centroid_with_scratch`, sized for ``n_sets`` output sets (allocate once)."""
+
+    active: np.ndarray
+    candidates: np.ndarray
+    pieces_a: np.ndarray
+    pieces_b: np.ndarray
+
+
+def make_scratch(n_sets: int) -> CentroidScratch:
+    """Scratch arrays for centroids over ``n_sets`` output sets."""
+    return CentroidScratch(
+        np.empty(n_sets, dtype=np.int64),
+        np.empty(5 * n_sets + 9 * n_sets * (n_sets - 1) // 2 + 1),
+        np.empty((3, 2)),
+        np.empty((3, 2)),
+    )
+
+
 @njit(cache=True)
-def clipped_union_centroid(tris: np.ndarray, heights: np.ndarray) -> float:
+def new_scratch(n_sets: int) -> CentroidScratch:
+    return CentroidScratch(
+        np.empty(n_sets, dtype=np.int64),
+        np.empty(5 * n_sets + 9 * n_sets * (n_sets - 1) // 2 + 1),
+        np.empty((3, 2)),
+        np.empty((3, 2)),
+    )
+
+
+@njit(cache=True)
+def centroid_with_scratch(tris: np.ndarray, heights: np.ndarray, scratch: CentroidScratch) -> float:
     """Centroid of ``max_j min(heights[j], T_j(y))`` for triangles ``tris`` (n, 3), exactly.
 
     Returns NaN when no set has a positive height (no rule fired): callers guarantee that
     the input sets cover the input universe, which the calibration loader checks.
+    ``scratch`` comes from :func:`make_scratch` for ``n`` sets; nothing is allocated here.
     """
     n = tris.shape[0]
-    active = np.empty(n, dtype=np.int64)
+    active = scratch.active
+    cand = scratch.candidates
     n_active = 0
     for j in range(n):
         if heights[j] > 0.0:
@@ -107,8 +143,6 @@ def clipped_union_centroid(tris: np.ndarray, heights: np.ndarray) -> float:
             n_active += 1
     if n_active == 0:
         return np.nan
-    max_candidates = 5 * n_active + 9 * n_active * (n_active - 1) // 2
-    cand = np.empty(max_candidates, dtype=np.float64)
     nc = 0
     lo = np.inf
     hi = -np.inf
@@ -123,8 +157,8 @@ def clipped_union_centroid(tris: np.ndarray, heights: np.ndarray) -> float:
         cand[nc + 3] = left + h * (peak - left)
         cand[nc + 4] = right - h * (right - peak)
         nc += 5
-    pa = np.empty((3, 2))
-    pb = np.empty((3, 2))
+    pa = scratch.pieces_a
+    pb = scratch.pieces_b
     for ia in range(n_active):
         na = _pieces(tris[active[ia]], heights[active[ia]], pa)
         for ib in range(ia + 1, n_active):
@@ -137,12 +171,19 @@ def clipped_union_centroid(tris: np.ndarray, heights: np.ndarray) -> float:
                         if lo < y < hi:
                             cand[nc] = y
                             nc += 1
-    pts = np.sort(cand[:nc])
+    # insertion sort: a few dozen points at most
+    for i in range(1, nc):
+        key = cand[i]
+        j = i - 1
+        while j >= 0 and cand[j] > key:
+            cand[j + 1] = cand[j]
+            j -= 1
+        cand[j + 1] = key
     area = 0.0
     moment = 0.0
     for i in range(nc - 1):
-        a = pts[i]
-        b = pts[i + 1]
+        a = cand[i]
+        b = cand[i + 1]
         width = b - a
         if width <= 0.0:
             continue
@@ -158,6 +199,12 @@ def clipped_union_centroid(tris: np.ndarray, heights: np.ndarray) -> float:
     if area <= 0.0:
         return np.nan
     return moment / area
+
+
+@njit(cache=True)
+def clipped_union_centroid(tris: np.ndarray, heights: np.ndarray) -> float:
+    """:func:`centroid_with_scratch` with its own scratch arrays (convenient, allocates)."""
+    return centroid_with_scratch(tris, heights, new_scratch(tris.shape[0]))
 
 
 @njit(cache=True, inline="always")
@@ -188,6 +235,8 @@ def schedule_eval(
     rule_kd: np.ndarray,
     heights_lambda: np.ndarray,
     heights_kd: np.ndarray,
+    scratch_lambda: CentroidScratch,
+    scratch_kd: CentroidScratch,
 ) -> tuple[float, float]:
     """Raw (unscaled) centroids (λ universe, K_D universe) for normalised input ``z``."""
     heights_lambda[:] = 0.0
@@ -201,7 +250,10 @@ def schedule_eval(
                 heights_lambda[jl] = mu
             if mu > heights_kd[jk]:
                 heights_kd[jk] = mu
-    return clipped_union_centroid(lambda_sets, heights_lambda), clipped_union_centroid(kd_sets, heights_kd)
+    return (
+        centroid_with_scratch(lambda_sets, heights_lambda, scratch_lambda),
+        centroid_with_scratch(kd_sets, heights_kd, scratch_kd),
+    )
 
 
 @njit(cache=True)
@@ -212,6 +264,7 @@ def flc_eval(
     output_sets: np.ndarray,
     rules: np.ndarray,
     heights: np.ndarray,
+    scratch: CentroidScratch,
 ) -> float:
     """Normalised FLC output for normalised inputs (rows of ``rules``: e sets, columns: ė sets)."""
     heights[:] = 0.0
@@ -226,7 +279,7 @@ def flc_eval(
             k = rules[i, j]
             if strength > heights[k]:
                 heights[k] = strength
-    return clipped_union_centroid(output_sets, heights)
+    return centroid_with_scratch(output_sets, heights, scratch)
 
 
 # ---------------------------------------------------------------------------
@@ -279,8 +332,9 @@ class ScheduleFam:
         hk = np.zeros(self.kd_sets.shape[0])
         z = min(1.0, max(-1.0, float(z)))
         lam, kd = schedule_eval(
-            z, self.input_sets, self.lambda_sets, self.kd_sets, self.rule_lambda, self.rule_kd, hl, hk
-        )
+            z, self.input_sets, self.lambda_sets, self.kd_sets, self.rule_lambda, self.rule_kd, hl, hk,
+            make_scratch(len(hl)), make_scratch(len(hk)),
+        )  # fmt: skip
         return self.sf2_lambda * lam, self.sf2_kd * kd
 
     def gains_many(self, z: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -327,4 +381,5 @@ class FlcFam:
         e_n = min(1.0, max(-1.0, e_m / self.error_range_m))
         d_n = min(1.0, max(-1.0, e_dot_m_s / self.error_rate_range_m_per_s))
         heights = np.zeros(self.output_sets.shape[0])
-        return self.force_range_n * flc_eval(e_n, d_n, self.input_sets, self.output_sets, self.rules, heights)
+        scratch = make_scratch(len(heights))
+        return self.force_range_n * flc_eval(e_n, d_n, self.input_sets, self.output_sets, self.rules, heights, scratch)

@@ -12,7 +12,7 @@ from numba import njit
 from frac.calibration import Calibration
 from frac.controllers.base import N_CORNERS, Controller
 from frac.controllers.reference import filter_coefficient, tracking_errors
-from frac.fam import FlcFam, flc_eval
+from frac.fam import FlcFam, flc_eval, new_scratch
 
 
 @njit(cache=True)
@@ -34,12 +34,13 @@ def _flc_step(
     force: np.ndarray,
 ) -> None:
     heights = np.zeros(output_sets.shape[0])
+    scratch = new_scratch(output_sets.shape[0])
     for k in range(delta.shape[0]):
         for i in range(delta.shape[1]):
             x_t, x_t_dot, _ = tracking_errors(delta[k, i], delta_dot[k, i], v[k, i], q[k, i], r[k, i], tau)
             e_n = min(1.0, max(-1.0, x_t / e_range))
             d_n = min(1.0, max(-1.0, x_t_dot / edot_range))
-            u = force_range * flc_eval(e_n, d_n, input_sets, output_sets, rules, heights)
+            u = force_range * flc_eval(e_n, d_n, input_sets, output_sets, rules, heights, scratch)
             force[k, i] = min(force_limit, max(-force_limit, u))
             q[k, i] += beta * (v[k, i] - q[k, i])
             r[k, i] += beta * (delta[k, i] - r[k, i])

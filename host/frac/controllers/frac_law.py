@@ -15,7 +15,7 @@ from numba import njit
 from frac.calibration import Calibration
 from frac.controllers.base import N_CORNERS, Controller, ControllerError
 from frac.controllers.reference import filter_coefficient, tracking_errors
-from frac.fam import ScheduleFam, schedule_eval, schedule_input
+from frac.fam import ScheduleFam, new_scratch, schedule_eval, schedule_input
 
 MODE_PASSIVE = 0
 MODE_FIXED = 1
@@ -119,6 +119,8 @@ def frac_law_step(
     """
     hl = np.zeros(p.lambda_sets.shape[0])
     hk = np.zeros(p.kd_sets.shape[0])
+    scratch_l = new_scratch(p.lambda_sets.shape[0])
+    scratch_k = new_scratch(p.kd_sets.shape[0])
     n_cars = delta.shape[0]
     for k in range(n_cars):
         for i in range(delta.shape[1]):
@@ -129,7 +131,7 @@ def frac_law_step(
             z = schedule_input(x_t, x_t_dot, p.sf1)
             if mode == MODE_FUZZY:
                 lam_raw, kd_raw = schedule_eval(
-                    z, p.input_sets, p.lambda_sets, p.kd_sets, p.rule_lambda, p.rule_kd, hl, hk
+                    z, p.input_sets, p.lambda_sets, p.kd_sets, p.rule_lambda, p.rule_kd, hl, hk, scratch_l, scratch_k
                 )
                 lam = p.sf2_lambda * lam_raw
                 kd = p.sf2_kd * kd_raw
