@@ -1,0 +1,446 @@
+"""The ``frac`` command: simulate, compare and inspect the FRAC active suspension.
+
+Every sub-command has its own ``--help``. Errors in options, files or the calibration are
+reported as one line ``frac: error: ...`` with exit status 2; results already written stay.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+import time
+from collections.abc import Sequence
+from pathlib import Path
+from typing import Any
+
+from frac import __version__
+from frac.calibration import DEFAULT_CALIBRATION_PATH, Calibration, CalibrationError, load_calibration
+
+EXIT_USAGE = 2
+
+DEFAULT_COMPARISON = ("passive", "flc", "pid", "frac")
+
+
+class CliError(Exception):
+    """A problem to report in one line and exit with status 2."""
+
+
+def _user_errors() -> tuple[type[BaseException], ...]:
+    from frac.controllers import ControllerError
+    from frac.frf import FrfError
+    from frac.metrics import MetricsError
+    from frac.plant import PlantError
+    from frac.road import RoadError
+    from frac.simulate import SimulationError
+
+    return (CliError, CalibrationError, ControllerError, RoadError, SimulationError, PlantError, MetricsError, FrfError)
+
+
+# ---------------------------------------------------------------------------
+# shared option parsing
+
+
+def _controllers(text: str) -> list[str]:
+    from frac.controllers import CONTROLLER_NAMES
+
+    names = [n.strip() for n in text.split(",") if n.strip()]
+    if not names:
+        raise CliError("--controller needs at least one name")
+    for n in names:
+        if n not in CONTROLLER_NAMES:
+            raise CliError(f"unknown controller {n!r}; choose from {', '.join(CONTROLLER_NAMES)}")
+    return names
+
+
+def _key_values(items: Sequence[str] | None, option: str) -> dict[str, str]:
+    out: dict[str, str] = {}
+    for item in items or ():
+        if "=" not in item:
+            raise CliError(f"{option} takes KEY=VALUE, got {item!r}")
+        key, value = item.split("=", 1)
+        out[key.strip()] = value.strip()
+    return out
+
+
+def _corners_or_scalar(text: str, option: str) -> tuple[float, float, float, float]:
+    try:
+        values = [float(v) for v in text.split(",")]
+    except ValueError:
+        raise CliError(f"{option} takes a number or four comma-separated numbers (FL,FR,RL,RR), got {text!r}") from None
+    if len(values) == 1:
+        values *= 4
+    if len(values) != 4:
+        raise CliError(f"{option} takes 1 or 4 values (FL,FR,RL,RR), got {len(values)}")
+    return (values[0], values[1], values[2], values[3])
+
+
+def _imperfections(args: argparse.Namespace) -> Any:
+    from frac.plant import Imperfections
+
+    kwargs: dict[str, Any] = {}
+    if args.friction_n is not None:
+        kwargs["coulomb_friction_n"] = _corners_or_scalar(args.friction_n, "--friction-n")
+    if args.spring_scale is not None:
+        kwargs["spring_scale"] = _corners_or_scalar(args.spring_scale, "--spring-scale")
+    if args.damper_scale is not None:
+        kwargs["damper_scale"] = _corners_or_scalar(args.damper_scale, "--damper-scale")
+    if args.payload_kg:
+        kwargs["payload_kg"] = args.payload_kg
+        kwargs["payload_forward_m"] = args.payload_forward_m
+        kwargs["payload_right_m"] = args.payload_right_m
+    if not kwargs:
+        return None
+    try:
+        return Imperfections(**kwargs)
+    except ValueError as exc:
+        raise CliError(str(exc)) from None
+
+
+def _add_calibration_option(p: argparse.ArgumentParser) -> None:
+    p.add_argument(
+        "--calibration",
+        metavar="FILE",
+        type=Path,
+        default=None,
+        help=f"calibration TOML (vehicle, timing, gains); default: the packaged {DEFAULT_CALIBRATION_PATH.name}",
+    )
+
+
+def _add_plant_options(p: argparse.ArgumentParser) -> None:
+    g = p.add_argument_group(
+        "plant imperfections (robustness; the controller is not told)",
+        "Values per corner take one number for all four corners or FL,FR,RL,RR.",
+    )
+    g.add_argument("--friction-n", metavar="N", help="Coulomb friction amplitude in each damper, N (default 0)")
+    g.add_argument("--spring-scale", metavar="X", help="factor on each spring stiffness, e.g. 0.7 (default 1)")
+    g.add_argument("--damper-scale", metavar="X", help="factor on each damper coefficient, e.g. 0.5 (default 1)")
+    g.add_argument("--payload-kg", type=float, default=0.0, metavar="KG", help="extra sprung payload, kg (default 0)")
+    g.add_argument(
+        "--payload-forward-m", type=float, default=0.0, metavar="M", help="payload position ahead of the CG, m"
+    )
+    g.add_argument(
+        "--payload-right-m", type=float, default=0.0, metavar="M", help="payload position right of the CG, m"
+    )
+
+
+def _load(args: argparse.Namespace) -> Calibration:
+    return load_calibration(args.calibration)
+
+
+def _progress(label: str, quiet: bool):
+    from frac.simulate import stderr_progress
+
+    return None if quiet else stderr_progress(label)
+
+
+def _prepare_out(path: Path) -> Path:
+    try:
+        path.mkdir(parents=True, exist_ok=True)
+    except OSError as exc:
+        raise CliError(f"cannot create output folder {path}: {exc.strerror}") from None
+    return path
+
+
+# ---------------------------------------------------------------------------
+# frac simulate
+
+
+def _cmd_simulate(args: argparse.Namespace) -> int:
+    from frac.report import plot_simulation, write_metrics_json, write_time_series
+    from frac.road import make_road
+    from frac.simulate import simulate
+
+    cal = _load(args)
+    controllers = _controllers(args.controller)
+    options: dict[str, Any] = _key_values(args.road_option, "--road-option")
+    if args.speed is not None:
+        options["speed_m_per_s"] = args.speed
+    road = make_road(args.road, cal.vehicle, **options)
+    duration = args.duration if args.duration is not None else road.default_duration_s
+    imperfections = _imperfections(args)
+    out_dir = _prepare_out(args.out)
+    settings = {
+        "road": road.describe(),
+        "duration_s": duration,
+        "calibration": cal.source,
+        "control_rate_hz": cal.timing.control_rate_hz,
+        "imperfections": repr(imperfections) if imperfections else "none",
+        "frac_version": __version__,
+    }
+    print(f"road {road.describe()}, {duration:g} s, controllers: {', '.join(controllers)}", file=sys.stderr)
+    results = []
+    metrics: dict[str, dict[str, float]] = {}
+    for name in controllers:
+        t0 = time.perf_counter()
+        result = simulate(cal, name, road, duration, imperfections=imperfections, progress=_progress(name, args.quiet))
+        wall = time.perf_counter() - t0
+        results.append(result)
+        metrics[name] = result.metrics()
+        write_time_series(result, out_dir / f"timeseries_{name}", args.format)
+        write_metrics_json(metrics, out_dir / "metrics.json", settings)  # rewritten after each run: nothing is lost
+        if not args.quiet:
+            print(f"  {name}: {duration / wall:.0f}x real time", file=sys.stderr)
+    written = [] if args.no_plots else plot_simulation(results, out_dir)
+    from frac.report import metrics_table
+
+    print(metrics_table(metrics))
+    print(f"\nwrote {out_dir / 'metrics.json'}, time series ({args.format}) and {len(written)} plots to {out_dir}")
+    return 0
+
+
+# ---------------------------------------------------------------------------
+# frac frf
+
+
+def _cmd_frf(args: argparse.Namespace) -> int:
+    import numpy as np
+
+    from frac.frequency_response import EXCITATION_OUTPUTS, default_frequencies_hz, measure_frequency_response
+    from frac.report import plot_frf
+
+    cal = _load(args)
+    controllers = _controllers(args.controller)
+    if args.f_min <= 0 or args.f_max <= args.f_min:
+        raise CliError(f"need 0 < --f-min < --f-max, got {args.f_min} and {args.f_max}")
+    if args.amplitude_m <= 0 or args.max_road_velocity <= 0:
+        raise CliError("--amplitude-m and --max-road-velocity must be > 0")
+    freqs = default_frequencies_hz(args.f_min, args.f_max, args.per_octave)
+    out_dir = _prepare_out(args.out)
+    doc: dict[str, Any] = {"frequencies_hz": freqs.tolist(), "amplitude_m": args.amplitude_m,
+                           "max_road_velocity_m_s": args.max_road_velocity, "controllers": {}}  # fmt: skip
+    for excitation in args.excitation:
+        gains: dict[str, dict[str, np.ndarray]] = {}
+        for name in controllers:
+            fr = measure_frequency_response(
+                cal, name, excitation, freqs, amplitude_m=args.amplitude_m,
+                max_road_velocity_m_s=args.max_road_velocity, progress=_progress(f"{name} {excitation}", args.quiet),
+            )  # fmt: skip
+            gains[name] = fr.gains
+            entry = doc["controllers"].setdefault(name, {})
+            entry[excitation] = {k: v.tolist() for k, v in fr.gains.items()}
+            entry[f"{excitation}_amplitudes_m"] = fr.amplitudes_m.tolist()
+            (out_dir / "frf.json").write_text(json.dumps(doc, indent=1) + "\n", encoding="utf-8")
+        labels = EXCITATION_OUTPUTS[excitation]
+        if not args.no_plots:
+            plot_frf(
+                freqs, gains, labels, out_dir / f"frf_{excitation}.png", f"Sine-dwell response, {excitation} input"
+            )
+        print(f"{excitation}: peak gain of each output")
+        for out_name in labels:
+            cells = []
+            for name in controllers:
+                g = gains[name][out_name]
+                j = int(np.argmax(g))
+                cells.append(f"{name} {g[j]:.3g} @ {freqs[j]:.2f} Hz")
+            print(f"  {out_name:28s} " + "; ".join(cells))
+    print(f"\nwrote {out_dir / 'frf.json'} and plots to {out_dir}")
+    return 0
+
+
+# ---------------------------------------------------------------------------
+# frac sweep (batch robustness, figure 15)
+
+
+def _cmd_sweep(args: argparse.Namespace) -> int:
+    import numpy as np
+
+    from frac.plant import Imperfections
+    from frac.report import metrics_table, write_metrics_json
+    from frac.road import make_road
+    from frac.simulate import simulate
+
+    cal = _load(args)
+    controllers = _controllers(args.controller)
+    try:
+        payloads = [float(v) for v in args.payload_kg.split(",")]
+    except ValueError:
+        raise CliError(f"--payload-kg takes comma-separated numbers, got {args.payload_kg!r}") from None
+    variants = [Imperfections(payload_kg=p) for p in payloads]
+    road = make_road(args.road, cal.vehicle, **_key_values(args.road_option, "--road-option"))
+    duration = args.duration if args.duration is not None else road.default_duration_s
+    out_dir = _prepare_out(args.out)
+    table: dict[str, dict[str, float]] = {}
+    for name in controllers:
+        result = simulate(cal, name, road, duration, imperfections=variants, record_diagnostics=False,
+                          progress=_progress(f"{name} x{len(variants)}", args.quiet))  # fmt: skip
+        for i, p in enumerate(payloads):
+            table[f"{name}@+{p:g}kg"] = result.metrics(i)
+        write_metrics_json(table, out_dir / "sweep.json", {"road": road.describe(), "payload_kg": payloads})
+    keys = ("bounce_acc_wk_rms_m_s2", "bounce_peak_m", "pitch_acc_rms_rad_s2", "deflection_peak_m_max",
+            "force_peak_n_max")  # fmt: skip
+    print(metrics_table(table, keys))
+    spread = {
+        name: np.ptp([table[f"{name}@+{p:g}kg"]["bounce_acc_wk_rms_m_s2"] for p in payloads]) for name in controllers
+    }
+    print("\nspread of Wk-weighted bounce acc. over payloads (m/s²): "
+          + ", ".join(f"{k} {v:.3g}" for k, v in spread.items()))  # fmt: skip
+    print(f"wrote {out_dir / 'sweep.json'}")
+    return 0
+
+
+# ---------------------------------------------------------------------------
+# small inspection commands
+
+
+def _cmd_roads(args: argparse.Namespace) -> int:
+    from frac.road import ROAD_NAMES, ROAD_SUMMARIES, road_options
+
+    for name in ROAD_NAMES:
+        print(f"{name}: {ROAD_SUMMARIES.get(name, '')}")
+        for opt in road_options(name):
+            default = "from calibration" if opt.default is None else opt.default
+            unit = f" [{opt.unit}]" if opt.unit else ""
+            print(f"    {opt.name}{unit} = {default}: {opt.help}")
+    return 0
+
+
+def _cmd_calibration(args: argparse.Namespace) -> int:
+    cal = _load(args)
+    v = cal.vehicle
+    print(f"calibration {cal.source}: valid")
+    print(f"  sprung mass {v.sprung_mass_kg:g} kg, speed {v.speed_m_per_s:g} m/s")
+    print(f"  control rate {cal.timing.control_rate_hz:g} Hz, actuator limit {cal.actuator.force_limit_n:g} N")
+    share = ", ".join(f"{m:.1f}" for m in cal.frac.nominal_mass_kg)
+    print(f"  nominal corner masses M0 (FL, FR, RL, RR): {share} kg")
+    return 0
+
+
+def _cmd_busload(args: argparse.Namespace) -> int:
+    from frac.busload import busload_report
+
+    print(busload_report(args.dbc) if args.dbc else busload_report())
+    return 0
+
+
+# ---------------------------------------------------------------------------
+# parser
+
+
+def build_parser() -> argparse.ArgumentParser:
+    from frac.controllers import CONTROLLER_HELP
+    from frac.road import ROAD_NAMES
+
+    controllers_help = "; ".join(f"{k}: {v}" for k, v in CONTROLLER_HELP.items())
+    parser = argparse.ArgumentParser(
+        prog="frac",
+        description=(
+            "FRAC: fuzzy robust-adaptive active-suspension control. Simulate the 7-DOF full car of the paper with "
+            "passive, classical and FRAC controllers, measure frequency responses, sweep parameters, and inspect the "
+            "CAN contract. All units SI; corners FL, FR, RL, RR."
+        ),
+        epilog="Run 'frac COMMAND --help' for the options of each command.",
+    )
+    parser.add_argument("--version", action="version", version=f"frac {__version__}")
+    sub = parser.add_subparsers(dest="command", metavar="COMMAND")
+
+    p = sub.add_parser(
+        "simulate",
+        help="closed-loop time simulation comparing controllers (plots, time series, metrics)",
+        description=(
+            "Simulate the full car over a road with each controller in turn and compare ride and handling figures. "
+            "Writes DIR/metrics.json, DIR/timeseries_<controller>.npz (or .csv), PNG plots of body motion, "
+            "deflections, actuator forces and tyre loads, and prints a comparison table (change vs passive in %)."
+        ),
+        formatter_class=argparse.ArgumentDefaultsHelpFormatter,
+    )
+    p.add_argument("--controller", default=",".join(DEFAULT_COMPARISON),
+                   help=f"comma-separated controllers to compare. {controllers_help}")  # fmt: skip
+    p.add_argument("--road", default="ramp", choices=ROAD_NAMES, help="road profile ('frac roads' lists options)")
+    p.add_argument("--road-option", action="append", metavar="KEY=VALUE",
+                   help="road option, repeatable, e.g. --road-option height_m=0.08")  # fmt: skip
+    p.add_argument("--speed", type=float, metavar="M/S", help="vehicle speed, m/s (default: calibration, 20)")
+    p.add_argument("--duration", type=float, metavar="S", help="simulated time, s (default: the road's recommendation)")
+    p.add_argument("--out", type=Path, default=Path("results/simulate"), metavar="DIR", help="output folder")
+    p.add_argument("--format", choices=("npz", "csv"), default="npz", help="time-series file format")
+    p.add_argument("--no-plots", action="store_true", help="skip the PNG plots")
+    p.add_argument("--quiet", action="store_true", help="no progress output")
+    _add_calibration_option(p)
+    _add_plant_options(p)
+    p.set_defaults(func=_cmd_simulate)
+
+    p = sub.add_parser(
+        "frf",
+        help="frequency responses by sine dwell (paper figures 11-14)",
+        description=(
+            "Measure closed-loop frequency responses: one sine-dwell simulation per frequency (run together as a "
+            "batch), gain of each output over the road input fitted on the steady state. Nonlinear controllers have "
+            "no transfer function: the amplitude is part of the result. Road amplitude A(f) = min(A0, vmax/(2 pi f))."
+        ),
+        formatter_class=argparse.ArgumentDefaultsHelpFormatter,
+    )
+    p.add_argument("--controller", default="passive,flc,frac", help="comma-separated controllers")
+    p.add_argument("--excitation", nargs="+", default=["heave", "pitch", "roll"], choices=["heave", "pitch", "roll"],
+                   help="input patterns: heave (bounce, tyre loads), pitch, roll")  # fmt: skip
+    p.add_argument("--f-min", type=float, default=0.5, metavar="HZ", help="lowest frequency")
+    p.add_argument("--f-max", type=float, default=20.0, metavar="HZ", help="highest frequency")
+    p.add_argument("--per-octave", type=int, default=4, metavar="N", help="frequencies per octave")
+    p.add_argument("--amplitude-m", type=float, default=0.01, metavar="M", help="road amplitude A0 at low frequency")
+    p.add_argument("--max-road-velocity", type=float, default=0.1, metavar="M/S",
+                   help="cap on road velocity amplitude 2 pi f A")  # fmt: skip
+    p.add_argument("--out", type=Path, default=Path("results/frf"), metavar="DIR", help="output folder")
+    p.add_argument("--no-plots", action="store_true", help="skip the PNG plots")
+    p.add_argument("--quiet", action="store_true", help="no progress output")
+    _add_calibration_option(p)
+    p.set_defaults(func=_cmd_frf)
+
+    p = sub.add_parser(
+        "sweep",
+        help="robustness sweep over sprung-mass payloads in one batch run (paper figure 15)",
+        description="Run each controller on a batch of cars that differ in payload (the controller is not told).",
+        formatter_class=argparse.ArgumentDefaultsHelpFormatter,
+    )
+    p.add_argument("--controller", default="passive,frac", help="comma-separated controllers")
+    p.add_argument("--payload-kg", default="0,100,200,300,400", metavar="LIST", help="payloads, kg, comma-separated")
+    p.add_argument("--road", default="ramp", choices=ROAD_NAMES, help="road profile")
+    p.add_argument("--road-option", action="append", metavar="KEY=VALUE", help="road option, repeatable")
+    p.add_argument("--duration", type=float, metavar="S", help="simulated time, s (default: the road's recommendation)")
+    p.add_argument("--out", type=Path, default=Path("results/sweep"), metavar="DIR", help="output folder")
+    p.add_argument("--quiet", action="store_true", help="no progress output")
+    _add_calibration_option(p)
+    p.set_defaults(func=_cmd_sweep)
+
+    p = sub.add_parser("roads", help="list road profiles and their options", description="List roads and options.")
+    p.set_defaults(func=_cmd_roads)
+
+    p = sub.add_parser("calibration", help="check a calibration file and summarise it",
+                       description="Validate a calibration TOML; errors name the key.")  # fmt: skip
+    _add_calibration_option(p)
+    p.set_defaults(func=_cmd_calibration)
+
+    p = sub.add_parser(
+        "busload",
+        help="worst-case CAN bus load of the DBC",
+        description="Worst-case bit-stuffed frame lengths and bus load per message of the DBC.",
+    )
+    p.add_argument("--dbc", type=Path, default=None, metavar="FILE", help="DBC file (default: the repository's)")
+    p.set_defaults(func=_cmd_busload)
+    return parser
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    parser = build_parser()
+    args = parser.parse_args(argv)
+    if not getattr(args, "command", None):
+        parser.print_help()
+        return EXIT_USAGE
+    try:
+        return int(args.func(args))
+    except KeyboardInterrupt:
+        print("frac: interrupted", file=sys.stderr)
+        return 130
+    except Exception as exc:  # one line for every user-facing error; real bugs still show a traceback
+        if isinstance(exc, _user_errors()):
+            print(f"frac: error: {exc}", file=sys.stderr)
+            return EXIT_USAGE
+        if isinstance(exc, OSError):
+            print(
+                f"frac: error: {exc.strerror or exc}: {getattr(exc, 'filename', '') or ''}".rstrip(": "),
+                file=sys.stderr,
+            )
+            return EXIT_USAGE
+        raise
+
+
+if __name__ == "__main__":
+    sys.exit(main())

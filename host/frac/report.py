@@ -1,0 +1,196 @@
+"""Result files and plots: time series (NPZ/CSV), metrics JSON, comparison tables, PNG figures.
+
+Figures follow the paper's: body bounce/pitch/roll and their accelerations (figures 6-8),
+suspension deflections (figure 9), actuator forces (figure 10), frequency responses
+(figures 11-15).
+"""
+
+from __future__ import annotations
+
+import csv
+import json
+import math
+from collections.abc import Mapping, Sequence
+from pathlib import Path
+
+import numpy as np
+
+from frac.calibration import CORNERS
+from frac.metrics import HEADLINE_KEYS
+from frac.simulate import SimulationResult
+
+TIME_SERIES_FORMATS = ("npz", "csv")
+
+
+def _matplotlib():
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    return plt
+
+
+def write_time_series(result: SimulationResult, path: Path, fmt: str = "npz", car: int = 0) -> Path:
+    """Write one run's signals. NPZ keeps every car and signal; CSV one car, a column per signal and corner."""
+    if fmt == "npz":
+        out = path.with_suffix(".npz")
+        np.savez_compressed(out, t_s=result.t_s, **result.signals)
+        return out
+    if fmt != "csv":
+        raise ValueError(f"unknown time-series format {fmt!r}; choose from {', '.join(TIME_SERIES_FORMATS)}")
+    out = path.with_suffix(".csv")
+    series = result.car(car)
+    header = ["t_s"]
+    columns = [result.t_s]
+    for name, arr in series.items():
+        if arr.ndim == 1:
+            header.append(name)
+            columns.append(arr)
+        else:
+            for j, corner in enumerate(CORNERS):
+                header.append(f"{name}_{corner}")
+                columns.append(arr[:, j])
+    with out.open("w", newline="", encoding="utf-8") as fh:
+        writer = csv.writer(fh)
+        writer.writerow(header)
+        for row in zip(*columns, strict=True):
+            writer.writerow([f"{v:.9g}" for v in row])
+    return out
+
+
+def write_metrics_json(metrics: Mapping[str, Mapping[str, float]], path: Path, settings: Mapping[str, object]) -> Path:
+    """``{"settings": ..., "controllers": {name: {metric: value}}}``; NaN written as null."""
+
+    def clean(v: float) -> float | None:
+        return None if isinstance(v, float) and not math.isfinite(v) else v
+
+    doc = {
+        "settings": dict(settings),
+        "controllers": {name: {k: clean(v) for k, v in m.items()} for name, m in metrics.items()},
+    }
+    path.write_text(json.dumps(doc, indent=2, sort_keys=False) + "\n", encoding="utf-8")
+    return path
+
+
+def _fmt(v: float) -> str:
+    if not math.isfinite(v):
+        return "n/a"
+    if v == 0:
+        return "0"
+    if abs(v) >= 1000 or abs(v) < 0.01:
+        return f"{v:.3e}"
+    return f"{v:.4g}"
+
+
+def metrics_table(metrics: Mapping[str, Mapping[str, float]], keys: Sequence[str] = HEADLINE_KEYS) -> str:
+    """Plain-text table, one row per metric, one column per controller, plus % change vs passive."""
+    names = list(metrics)
+    base = "passive" if "passive" in metrics else None
+    head = ["metric", *names]
+    rows = [head]
+    for key in keys:
+        row = [key]
+        for name in names:
+            v = float(metrics[name].get(key, float("nan")))
+            cell = _fmt(v)
+            if base and name != base and key not in ("gap_loss_corners", "chatter_reversals_total"):
+                b = float(metrics[base].get(key, float("nan")))
+                if math.isfinite(b) and b != 0 and math.isfinite(v):
+                    cell += f" ({(v - b) / abs(b) * 100:+.0f}%)"
+            row.append(cell)
+        rows.append(row)
+    widths = [max(len(r[i]) for r in rows) for i in range(len(head))]
+    lines = ["  ".join(cell.ljust(w) for cell, w in zip(r, widths, strict=True)).rstrip() for r in rows]
+    lines.insert(1, "  ".join("-" * w for w in widths))
+    return "\n".join(lines)
+
+
+def plot_body(results: Sequence[SimulationResult], path: Path, car: int = 0) -> Path:
+    """Figures 6-8: bounce, pitch, roll (left) and their accelerations (right)."""
+    plt = _matplotlib()
+    fig, axes = plt.subplots(3, 2, figsize=(11, 8.5), sharex=True)
+    rows = [
+        ("bounce_m", 1e3, "bounce (mm)", "bounce_acc_m_s2", 1.0, "bounce acc. (m/s²)"),
+        ("pitch_rad", 180 / math.pi, "pitch (deg)", "pitch_acc_rad_s2", 1.0, "pitch acc. (rad/s²)"),
+        ("roll_rad", 180 / math.pi, "roll (deg)", "roll_acc_rad_s2", 1.0, "roll acc. (rad/s²)"),
+    ]
+    for i, (disp, ks, label, acc, ka, label_a) in enumerate(rows):
+        for r in results:
+            axes[i, 0].plot(r.t_s, r.signals[disp][:, car] * ks, label=r.controller, lw=1.1)
+            axes[i, 1].plot(r.t_s, r.signals[acc][:, car] * ka, label=r.controller, lw=1.1)
+        axes[i, 0].set_ylabel(label)
+        axes[i, 1].set_ylabel(label_a)
+    for ax in axes.ravel():
+        ax.grid(alpha=0.3)
+    axes[-1, 0].set_xlabel("time (s)")
+    axes[-1, 1].set_xlabel("time (s)")
+    axes[0, 0].legend(loc="best", fontsize=8)
+    fig.suptitle(f"Body motion, road '{results[0].road}'")
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    return path
+
+
+def plot_corners(
+    results: Sequence[SimulationResult], signal: str, scale: float, ylabel: str, title: str, path: Path, car: int = 0
+) -> Path:
+    """One panel per corner (figures 9 and 10)."""
+    plt = _matplotlib()
+    fig, axes = plt.subplots(2, 2, figsize=(11, 6.5), sharex=True, sharey=True)
+    for j, (ax, corner) in enumerate(zip(axes.ravel(), CORNERS, strict=True)):
+        for r in results:
+            ax.plot(r.t_s, r.signals[signal][:, car, j] * scale, label=r.controller, lw=1.1)
+        ax.set_title(corner, fontsize=10)
+        ax.set_ylabel(ylabel)
+        ax.grid(alpha=0.3)
+    for ax in axes[-1]:
+        ax.set_xlabel("time (s)")
+    axes[0, 0].legend(loc="best", fontsize=8)
+    fig.suptitle(title)
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    return path
+
+
+def plot_simulation(results: Sequence[SimulationResult], out_dir: Path) -> list[Path]:
+    """All time-domain figures of a comparison run; returns the files written."""
+    return [
+        plot_body(results, out_dir / "body.png"),
+        plot_corners(results, "deflection_m", 1e3, "deflection (mm)", "Suspension deflection x − x0",
+                     out_dir / "deflection.png"),
+        plot_corners(results, "force_applied_n", 1.0, "force (N)", "Actuator force", out_dir / "force.png"),
+        plot_corners(results, "dynamic_tyre_force_n", 1.0, "force (N)", "Dynamic tyre load",
+                     out_dir / "tyre_load.png"),
+    ]  # fmt: skip
+
+
+def plot_frf(
+    freqs_hz: np.ndarray,
+    gains: Mapping[str, Mapping[str, np.ndarray]],
+    labels: Mapping[str, str],
+    path: Path,
+    title: str,
+) -> Path:
+    """Gain curves: one panel per output, one line per controller (figures 11-15)."""
+    plt = _matplotlib()
+    outputs = list(labels)
+    ncols = 2
+    nrows = math.ceil(len(outputs) / ncols)
+    fig, axes = plt.subplots(nrows, ncols, figsize=(11, 3.2 * nrows), squeeze=False)
+    for ax, out in zip(axes.ravel(), outputs, strict=False):
+        for ctrl, per_out in gains.items():
+            ax.loglog(freqs_hz, per_out[out], marker=".", lw=1.1, label=ctrl)
+        ax.set_title(labels[out], fontsize=10)
+        ax.set_xlabel("frequency (Hz)")
+        ax.grid(alpha=0.3, which="both")
+    for ax in axes.ravel()[len(outputs) :]:
+        ax.set_visible(False)
+    axes[0, 0].legend(loc="best", fontsize=8)
+    fig.suptitle(title)
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    return path

@@ -1,0 +1,227 @@
+"""Closed-loop runs: plant + road + controller, one car or a batch, at the control rate.
+
+Each control period ``k`` (time ``t_k = k·T``):
+
+1. the corners' sensors are read from the plant state (deflection, its rate, upper-end velocity);
+2. the controller turns them into commanded forces;
+3. the sample ``k`` is recorded: state at ``t_k`` and the force commanded at ``t_k``
+   (accelerations are computed with that force, as it is applied from ``t_k`` on);
+4. the plant advances to ``t_{k+1}`` with the force held (zero-order hold), RK4 sub-steps.
+
+The controller therefore sees the state at the start of the period it acts on, like an
+ECU that samples, computes and writes its output within the period.
+"""
+
+from __future__ import annotations
+
+import sys
+import time
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from frac.calibration import CORNERS, Calibration
+from frac.controllers import Controller, make_controller
+from frac.metrics import ride_metrics
+from frac.plant import FullCarPlant, Imperfections, PlantOutputs, record_outputs
+from frac.road import Road
+
+#: Signals recorded by default: name -> (PlantOutputs field or state column, per-corner?)
+BODY_SIGNALS = {
+    "bounce_m": 0,
+    "pitch_rad": 1,
+    "roll_rad": 2,
+    "bounce_velocity_m_s": 7,
+    "pitch_rate_rad_s": 8,
+    "roll_rate_rad_s": 9,
+}
+OUTPUT_SIGNALS = {
+    "bounce_acc_m_s2": "bounce_acceleration_m_per_s2",
+    "pitch_acc_rad_s2": "pitch_acceleration_rad_per_s2",
+    "roll_acc_rad_s2": "roll_acceleration_rad_per_s2",
+    "deflection_m": "deflection_m",
+    "deflection_rate_m_s": "deflection_rate_m_per_s",
+    "upper_position_m": "upper_position_m",
+    "upper_velocity_m_s": "upper_velocity_m_per_s",
+    "unsprung_position_m": "unsprung_position_m",
+    "dynamic_tyre_force_n": "dynamic_tyre_force_n",
+    "road_height_m": "road_height_m",
+    "force_commanded_n": "commanded_force_n",
+    "force_applied_n": "applied_force_n",
+}
+ALL_SIGNALS = (*BODY_SIGNALS, *OUTPUT_SIGNALS)
+
+ProgressCallback = Callable[[float], None]
+
+
+class SimulationError(ValueError):
+    """A simulation that cannot be set up as asked; one-line message."""
+
+
+@dataclass
+class SimulationResult:
+    """Time series of one run. Body signals ``(K, N)``, corner signals ``(K, N, 4)``, ``t_s`` ``(K,)``."""
+
+    controller: str
+    road: str
+    t_s: np.ndarray
+    signals: dict[str, np.ndarray]
+    static_tyre_load_n: np.ndarray  # (N, 4)
+    settings: dict[str, object] = field(default_factory=dict)
+
+    @property
+    def n_cars(self) -> int:
+        return int(self.static_tyre_load_n.shape[0])
+
+    def metrics(self, car: int = 0) -> dict[str, float]:
+        """Ride and handling figures of car ``car`` (see docs/metrics.md)."""
+        s = self.signals
+        need = ("bounce_m", "pitch_rad", "roll_rad", "bounce_acc_m_s2", "pitch_acc_rad_s2", "roll_acc_rad_s2")
+        missing = [n for n in (*need, "deflection_m", "dynamic_tyre_force_n", "force_applied_n") if n not in s]
+        if missing:
+            raise SimulationError(f"metrics need signals that were not recorded: {', '.join(missing)}")
+        return ride_metrics(
+            t_s=self.t_s,
+            bounce_m=s["bounce_m"][:, car],
+            pitch_rad=s["pitch_rad"][:, car],
+            roll_rad=s["roll_rad"][:, car],
+            bounce_acc_m_s2=s["bounce_acc_m_s2"][:, car],
+            pitch_acc_rad_s2=s["pitch_acc_rad_s2"][:, car],
+            roll_acc_rad_s2=s["roll_acc_rad_s2"][:, car],
+            deflection_m=s["deflection_m"][:, car],
+            tyre_force_n=s["dynamic_tyre_force_n"][:, car],
+            static_load_n=self.static_tyre_load_n[car],
+            force_n=s["force_applied_n"][:, car],
+            tail_s=min(0.5, 0.25 * len(self.t_s) * float(self.settings.get("control_period_s", 1e-3))),
+        )
+
+    def car(self, index: int) -> dict[str, np.ndarray]:
+        """All signals of one car: body ``(K,)``, corners ``(K, 4)``."""
+        return {name: arr[:, index] for name, arr in self.signals.items()}
+
+
+def road_samples(roads: Sequence[Road], n_steps: int, plant: FullCarPlant) -> np.ndarray:
+    """Road heights at every half sub-step of the run: shape ``(n_steps*2*substeps + 1, N, 4)``."""
+    h = 0.5 * plant.step_s
+    n_half = n_steps * 2 * plant.substeps + 1
+    t = np.arange(n_half) * h
+    if len(roads) == 1:
+        z = roads[0].heights(t)
+        return np.ascontiguousarray(np.broadcast_to(z[:, None, :], (n_half, plant.n_cars, 4)))
+    if len(roads) != plant.n_cars:
+        raise SimulationError(f"{len(roads)} roads given for {plant.n_cars} cars (give one, or one per car)")
+    return np.ascontiguousarray(np.stack([r.heights(t) for r in roads], axis=1))
+
+
+def simulate(
+    cal: Calibration,
+    controller: str | Controller,
+    road: Road | Sequence[Road],
+    duration_s: float,
+    *,
+    n_cars: int | None = None,
+    imperfections: Imperfections | Sequence[Imperfections] | None = None,
+    record: Sequence[str] | None = ALL_SIGNALS,
+    record_diagnostics: bool = True,
+    progress: ProgressCallback | None = None,
+    commands: Callable[[int, Controller], None] | None = None,
+) -> SimulationResult:
+    """Run ``controller`` on ``road`` for ``duration_s`` seconds; return the recorded signals.
+
+    ``road`` is one road for every car or one per car; ``imperfections`` one set for every
+    car or one per car (then ``n_cars`` follows). ``record=None`` records nothing (for
+    benchmarks). ``commands(k, controller)`` is called before step ``k`` (e.g. to switch mode).
+    """
+    if not np.isfinite(duration_s) or duration_s <= 0:
+        raise SimulationError(f"duration must be > 0 s, got {duration_s}")
+    roads = [road] if isinstance(road, Road) else list(road)
+    if not roads:
+        raise SimulationError("no road given")
+    if n_cars is None:
+        if imperfections is not None and not isinstance(imperfections, Imperfections):
+            n_cars = len(imperfections)
+        else:
+            n_cars = len(roads)
+    plant = FullCarPlant(cal, imperfections, n_cars=n_cars)
+    n = plant.n_cars
+    ctrl = make_controller(controller, cal, n) if isinstance(controller, str) else controller
+    if ctrl.n_cars != n:
+        raise SimulationError(f"controller drives {ctrl.n_cars} cars, plant has {n}")
+    ctrl.reset()
+    period = cal.timing.control_period_s
+    n_steps = round(duration_s / period)
+    z_all = road_samples(roads, n_steps, plant)
+    stride = 2 * plant.substeps
+    names = [] if record is None else list(record)
+    unknown = [s for s in names if s not in ALL_SIGNALS]
+    if unknown:
+        raise SimulationError(f"unknown signal(s) {', '.join(unknown)}; known: {', '.join(ALL_SIGNALS)}")
+    out = PlantOutputs.empty(n)
+    rec: dict[str, np.ndarray] = {}
+    for name in names:
+        shape = (n,) if name in BODY_SIGNALS else getattr(out, OUTPUT_SIGNALS[name]).shape
+        rec[name] = np.zeros((n_steps, *shape))
+    diag_rec: dict[str, np.ndarray] = {}
+    meas = (np.zeros((n, 4)), np.zeros((n, 4)), np.zeros((n, 4)))
+    body_cols = [(rec[nm], col) for nm, col in BODY_SIGNALS.items() if nm in rec]
+    out_fields = [(rec[nm], getattr(out, f)) for nm, f in OUTPUT_SIGNALS.items() if nm in rec]
+    state = plant.state
+    report_every = max(1, n_steps // 20)
+    for k in range(n_steps):
+        if commands is not None:
+            commands(k, ctrl)
+        plant.corner_measurements(meas)
+        u = ctrl.step(*meas)
+        z_half = z_all[k * stride : (k + 1) * stride + 1]
+        if names:
+            record_outputs(state, z_half[0], u, plant.params, out)
+            for arr, col in body_cols:
+                arr[k] = state[:, col]
+            for arr, src in out_fields:
+                arr[k] = src
+        if record_diagnostics and names:
+            for dname, val in ctrl.diagnostics().items():
+                if dname not in diag_rec:
+                    diag_rec[dname] = np.zeros((n_steps, *val.shape))
+                diag_rec[dname][k] = val
+        plant.step(u, z_half)
+        if progress is not None and (k + 1) % report_every == 0:
+            progress((k + 1) / n_steps)
+    rec.update({f"ctrl_{name}": arr for name, arr in diag_rec.items()})
+    static = np.tile(np.array(cal.vehicle.static_tyre_load_n()), (n, 1))
+    return SimulationResult(
+        controller=ctrl.name if isinstance(controller, Controller) else controller,
+        road=roads[0].name,
+        t_s=np.arange(n_steps) * period,
+        signals=rec,
+        static_tyre_load_n=static,
+        settings={"duration_s": n_steps * period, "control_period_s": period, "n_cars": n},
+    )
+
+
+def stderr_progress(label: str, min_interval_s: float = 0.5) -> ProgressCallback:
+    """A progress callback printing ``label  42%`` to stderr, at most every ``min_interval_s``."""
+    last = [0.0]
+    start = time.perf_counter()
+
+    def report(fraction: float) -> None:
+        now = time.perf_counter()
+        if fraction >= 1.0 or now - last[0] >= min_interval_s:
+            last[0] = now
+            end = "\n" if fraction >= 1.0 else "\r"
+            sys.stderr.write(f"  {label:<28s} {fraction * 100:5.1f}%  {now - start:6.1f} s{end}")
+            sys.stderr.flush()
+
+    return report
+
+
+__all__ = [
+    "ALL_SIGNALS",
+    "CORNERS",
+    "SimulationError",
+    "SimulationResult",
+    "road_samples",
+    "simulate",
+    "stderr_progress",
+]

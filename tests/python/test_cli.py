@@ -1,0 +1,94 @@
+"""The frac command: outputs it promises, and one-line errors (exit 2, no traceback) for bad input."""
+
+from __future__ import annotations
+
+import json
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from frac.cli import main
+from frac.controllers import PassiveController
+
+
+def _run(args: list[str]) -> subprocess.CompletedProcess[str]:
+    return subprocess.run([sys.executable, "-m", "frac.cli", *args], capture_output=True, text=True, timeout=300)
+
+
+def test_simulate_writes_metrics_time_series_and_plots(tmp_path: Path, capsys):
+    out = tmp_path / "sim"
+    rc = main(["simulate", "--controller", "passive,frac", "--duration", "1.5", "--out", str(out), "--quiet"])
+    assert rc == 0
+    doc = json.loads((out / "metrics.json").read_text())
+    assert set(doc["controllers"]) == {"passive", "frac"}
+    assert doc["controllers"]["passive"]["force_peak_n_max"] == 0.0
+    with np.load(out / "timeseries_frac.npz") as ts:
+        assert ts["bounce_m"].shape == (1500, 1) and ts["force_applied_n"].shape == (1500, 1, 4)
+    for png in ("body.png", "deflection.png", "force.png", "tyre_load.png"):
+        assert (out / png).stat().st_size > 10_000
+    table = capsys.readouterr().out
+    assert "bounce_acc_wk_rms_m_s2" in table and "%" in table
+
+
+def test_simulate_csv_has_one_column_per_signal_and_corner(tmp_path: Path):
+    out = tmp_path / "csv"
+    assert main(["simulate", "--controller", "pid", "--duration", "0.2", "--format", "csv", "--no-plots",
+                 "--out", str(out), "--quiet", "--road", "bump"]) == 0  # fmt: skip
+    header = (out / "timeseries_pid.csv").read_text().splitlines()[0].split(",")
+    assert header[0] == "t_s" and "force_applied_n_RR" in header and "bounce_m" in header
+
+
+@pytest.mark.parametrize(
+    "args, message",
+    [
+        (["simulate", "--controller", "nope"], "unknown controller 'nope'"),
+        (["simulate", "--road-option", "height_m"], "KEY=VALUE"),
+        (["simulate", "--road-option", "colour=red"], "colour"),
+        (["simulate", "--duration", "-1"], "duration"),
+        (["simulate", "--friction-n", "1,2"], "1 or 4 values"),
+        (["simulate", "--calibration", "/nonexistent.toml"], "not found"),
+        (["frf", "--f-min", "5", "--f-max", "1"], "--f-min"),
+    ],
+)
+def test_bad_input_is_one_line_exit_2(tmp_path: Path, args, message):
+    proc = _run([*args, "--out", str(tmp_path / "o")] if args[0] in ("simulate", "frf") else args)
+    assert proc.returncode == 2, proc.stderr
+    assert "Traceback" not in proc.stderr
+    err = [line for line in proc.stderr.splitlines() if line.startswith("frac: error:")]
+    assert len(err) == 1 and message in err[0], proc.stderr
+
+
+def test_broken_calibration_names_the_key(tmp_path: Path):
+    from frac.calibration import DEFAULT_CALIBRATION_PATH
+
+    bad = tmp_path / "bad.toml"
+    bad.write_text(DEFAULT_CALIBRATION_PATH.read_text().replace("sprung_mass_kg = 1000.0", "sprung_mass_kg = -3"))
+    proc = _run(["calibration", "--calibration", str(bad)])
+    assert proc.returncode == 2 and "vehicle.sprung_mass_kg" in proc.stderr and "Traceback" not in proc.stderr
+
+
+def test_results_of_finished_controllers_survive_a_later_failure(tmp_path: Path, monkeypatch):
+    import frac.controllers as controllers
+
+    class Exploding(PassiveController):
+        def step(self, *a):
+            raise controllers.ControllerError("ECU model exploded")
+
+    monkeypatch.setitem(controllers._FACTORIES, "pid", lambda cal, n: Exploding(n))
+    out = tmp_path / "partial"
+    rc = main(["simulate", "--controller", "passive,pid", "--duration", "0.3", "--no-plots", "--out", str(out),
+               "--quiet"])  # fmt: skip
+    assert rc == 2
+    doc = json.loads((out / "metrics.json").read_text())
+    assert list(doc["controllers"]) == ["passive"]
+    assert (out / "timeseries_passive.npz").exists()
+
+
+def test_help_reads_like_a_manual():
+    proc = _run(["simulate", "--help"])
+    assert proc.returncode == 0
+    for word in ("--controller", "--road", "--payload-kg", "metrics.json", "default:"):
+        assert word in proc.stdout
