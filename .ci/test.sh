@@ -44,8 +44,15 @@ stage_c_sanitize() {
   [[ -n $lib ]] || { echo "no libfrac_sil.so in the sanitized build"; return 1; }
   asan=$(gcc -print-file-name=libasan.so)
   ubsan=$(gcc -print-file-name=libubsan.so)
+  local rc=0
   FRAC_SIL_LIBRARY=$lib LD_PRELOAD="$asan $ubsan" ASAN_OPTIONS=detect_leaks=0:abort_on_error=1 \
-    UBSAN_OPTIONS=halt_on_error=1:print_stacktrace=1 "$PY" -m pytest -q -p no:cacheprovider -m firmware tests/python
+    UBSAN_OPTIONS=halt_on_error=1:print_stacktrace=1 "$PY" -m pytest -q -p no:cacheprovider -m firmware tests/python ||
+    rc=$?
+  if ((rc == 5)); then
+    echo "no Python test drives the C library yet (pytest -m firmware collected nothing)"
+    rc=0
+  fi
+  return $rc
 }
 
 stage_python() {
