@@ -102,13 +102,17 @@ class SimulationResult:
 
 
 def road_samples(roads: Sequence[Road], n_steps: int, plant: FullCarPlant) -> np.ndarray:
-    """Road heights at every half sub-step of the run: shape ``(n_steps*2*substeps + 1, N, 4)``."""
+    """Road heights at every half sub-step of the run: shape ``(n_steps*2*substeps + 1, N, 4)``.
+
+    One road shared by all cars is returned as a broadcast view (no per-car copy): a 10 s run
+    of 1024 cars would otherwise hold 650 MB of identical heights.
+    """
     h = 0.5 * plant.step_s
     n_half = n_steps * 2 * plant.substeps + 1
     t = np.arange(n_half) * h
     if len(roads) == 1:
         z = roads[0].heights(t)
-        return np.ascontiguousarray(np.broadcast_to(z[:, None, :], (n_half, plant.n_cars, 4)))
+        return np.broadcast_to(z[:, None, :], (n_half, plant.n_cars, 4))
     if len(roads) != plant.n_cars:
         raise SimulationError(f"{len(roads)} roads given for {plant.n_cars} cars (give one, or one per car)")
     return np.ascontiguousarray(np.stack([r.heights(t) for r in roads], axis=1))

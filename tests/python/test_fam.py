@@ -96,3 +96,16 @@ def test_flc_force_grows_with_error(cal):
     flc = FlcFam.from_calibration(cal.flc)
     forces = [flc.force(e, 0.0) for e in np.linspace(-0.05, 0.05, 101)]
     assert np.all(np.diff(forces) >= -1e-9)
+
+
+def test_dense_table_is_within_1e_6_of_span_of_the_exact_centroid(schedule):
+    from frac.fam import dense_lookup
+
+    table_l, table_k = schedule.dense_tables()
+    z = np.random.default_rng(3).uniform(-1, 1, 20_000)
+    exact_l, exact_k = schedule.gains_many(z)
+    dense_l = np.array([dense_lookup(v, table_l) for v in z]) * schedule.sf2_lambda
+    dense_k = np.array([dense_lookup(v, table_k) for v in z]) * schedule.sf2_kd
+    err_l = np.max(np.abs(dense_l - exact_l)) / (exact_l.max() - exact_l.min())
+    err_k = np.max(np.abs(dense_k - exact_k)) / (exact_k.max() - exact_k.min())
+    assert err_l < 1e-6 and err_k < 1e-6, (err_l, err_k)

@@ -36,6 +36,7 @@ _FACTORIES: dict[str, Callable[[Calibration, int], Controller]] = {
     "flc": lambda cal, n: FlcController(cal, n),
     "pid": lambda cal, n: PidController(cal, n),
     "frac": lambda cal, n: FracController(cal, n, mode="fuzzy"),
+    "frac-dense": lambda cal, n: FracController(cal, n, mode="fuzzy", fam="dense"),
     "frac-fixed-gains": lambda cal, n: FracController(cal, n, mode="fixed"),
     "frac-fixed": _frac_fixed,
 }
@@ -45,6 +46,7 @@ CONTROLLER_HELP = {
     "flc": "classical Mamdani fuzzy controller on (e, de/dt), Appendix D",
     "pid": "PID on the tracking error (figure 14 baseline)",
     "frac": "fuzzy robust-adaptive law, float reference, Table 1 gain scheduling",
+    "frac-dense": "as frac, the Table 1 centroid interpolated in 16385 exact samples (fast batches)",
     "frac-fixed-gains": "fuzzy robust-adaptive law, float reference, fixed lambda and K_D",
     "frac-fixed": "fuzzy robust-adaptive law, fixed-point C library (SIL)",
 }

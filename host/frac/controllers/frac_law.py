@@ -15,7 +15,7 @@ from numba import njit
 from frac.calibration import Calibration
 from frac.controllers.base import N_CORNERS, Controller, ControllerError
 from frac.controllers.reference import filter_coefficient, tracking_errors
-from frac.fam import ScheduleFam, new_scratch, schedule_eval, schedule_input
+from frac.fam import ScheduleFam, dense_lookup, new_scratch, schedule_eval, schedule_input
 
 MODE_PASSIVE = 0
 MODE_FIXED = 1
@@ -53,11 +53,18 @@ class FracLawParams(NamedTuple):
     kd_sets: np.ndarray
     rule_lambda: np.ndarray
     rule_kd: np.ndarray
+    use_dense_fam: bool
+    dense_lambda: np.ndarray  # raw λ centroid at equally spaced z (only with use_dense_fam)
+    dense_kd: np.ndarray
 
     @classmethod
-    def from_calibration(cls, cal: Calibration) -> FracLawParams:
+    def from_calibration(cls, cal: Calibration, fam: str = "exact") -> FracLawParams:
+        if fam not in FAM_EVALUATIONS:
+            raise ControllerError(f"unknown FAM evaluation {fam!r}; choose one of {', '.join(FAM_EVALUATIONS)}")
         g = cal.frac
-        fam = ScheduleFam.from_calibration(g.schedule)
+        sched = ScheduleFam.from_calibration(g.schedule)
+        dense = fam == "dense"
+        dense_l, dense_k = _dense_tables(sched) if dense else (np.zeros(2), np.zeros(2))
         T = cal.timing.control_period_s
         return cls(
             period_s=T,
@@ -79,15 +86,30 @@ class FracLawParams(NamedTuple):
             K0=np.array(g.nominal_stiffness_n_per_m),
             C0=np.array(g.nominal_damping_n_s_per_m),
             M0=np.array(g.nominal_mass_kg),
-            sf1=fam.sf1_per_s,
-            sf2_lambda=fam.sf2_lambda,
-            sf2_kd=fam.sf2_kd,
-            input_sets=fam.input_sets,
-            lambda_sets=fam.lambda_sets,
-            kd_sets=fam.kd_sets,
-            rule_lambda=fam.rule_lambda,
-            rule_kd=fam.rule_kd,
+            sf1=sched.sf1_per_s,
+            sf2_lambda=sched.sf2_lambda,
+            sf2_kd=sched.sf2_kd,
+            input_sets=sched.input_sets,
+            lambda_sets=sched.lambda_sets,
+            kd_sets=sched.kd_sets,
+            rule_lambda=sched.rule_lambda,
+            rule_kd=sched.rule_kd,
+            use_dense_fam=dense,
+            dense_lambda=dense_l,
+            dense_kd=dense_k,
         )
+
+
+FAM_EVALUATIONS = ("exact", "dense")
+_DENSE_CACHE: dict[tuple[object, ...], tuple[np.ndarray, np.ndarray]] = {}
+
+
+def _dense_tables(sched: ScheduleFam) -> tuple[np.ndarray, np.ndarray]:
+    key = (sched.input_sets.tobytes(), sched.lambda_sets.tobytes(), sched.kd_sets.tobytes(),
+           sched.rule_lambda.tobytes(), sched.rule_kd.tobytes())  # fmt: skip
+    if key not in _DENSE_CACHE:
+        _DENSE_CACHE[key] = sched.dense_tables()
+    return _DENSE_CACHE[key]
 
 
 @njit(cache=True, inline="always")
@@ -129,7 +151,10 @@ def frac_law_step(
             vi = v[k, i]
             x_t, x_t_dot, xd_ddot = tracking_errors(d, dd, vi, q[k, i], r[k, i], p.tau_s)
             z = schedule_input(x_t, x_t_dot, p.sf1)
-            if mode == MODE_FUZZY:
+            if mode == MODE_FUZZY and p.use_dense_fam:
+                lam = p.sf2_lambda * dense_lookup(z, p.dense_lambda)
+                kd = p.sf2_kd * dense_lookup(z, p.dense_kd)
+            elif mode == MODE_FUZZY:
                 lam_raw, kd_raw = schedule_eval(
                     z, p.input_sets, p.lambda_sets, p.kd_sets, p.rule_lambda, p.rule_kd, hl, hk, scratch_l, scratch_k
                 )
@@ -199,13 +224,15 @@ class FracController(Controller):
 
     ``mode``: ``"fuzzy"`` (Table 1 scheduling, default), ``"fixed"`` (calibration's fixed
     λ and K_D) or ``"passive"`` (0 N; filters keep running so a later switch is bumpless).
+    ``fam``: ``"exact"`` (the reference: exact Mamdani centroid every step) or ``"dense"``
+    (interpolation in 16 385 exact samples, < 1e-6 of the output span away; for large batches).
     """
 
     name = "frac"
 
-    def __init__(self, cal: Calibration, n_cars: int = 1, mode: str = "fuzzy") -> None:
+    def __init__(self, cal: Calibration, n_cars: int = 1, mode: str = "fuzzy", fam: str = "exact") -> None:
         super().__init__(n_cars)
-        self.params = FracLawParams.from_calibration(cal)
+        self.params = FracLawParams.from_calibration(cal, fam)
         self.set_mode(mode)
         shape = (self.n_cars, N_CORNERS)
         self.q = np.zeros(shape)
