@@ -246,7 +246,7 @@ def _cmd_sweep(args: argparse.Namespace) -> int:
     import numpy as np
 
     from frac.plant import Imperfections
-    from frac.report import metrics_table, write_metrics_json
+    from frac.report import variants_table, write_metrics_json
     from frac.road import make_road
     from frac.simulate import simulate
 
@@ -269,7 +269,7 @@ def _cmd_sweep(args: argparse.Namespace) -> int:
         write_metrics_json(table, out_dir / "sweep.json", {"road": road.describe(), "payload_kg": payloads})
     keys = ("bounce_acc_wk_rms_m_s2", "bounce_peak_m", "pitch_acc_rms_rad_s2", "deflection_peak_m_max",
             "force_peak_n_max")  # fmt: skip
-    print(metrics_table(table, keys))
+    print(variants_table(table, keys))
     spread = {
         name: np.ptp([table[f"{name}@+{p:g}kg"]["bounce_acc_wk_rms_m_s2"] for p in payloads]) for name in controllers
     }

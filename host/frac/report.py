@@ -106,6 +106,17 @@ def metrics_table(metrics: Mapping[str, Mapping[str, float]], keys: Sequence[str
     return "\n".join(lines)
 
 
+def variants_table(metrics: Mapping[str, Mapping[str, float]], keys: Sequence[str]) -> str:
+    """Plain-text table with one row per run (e.g. per payload variant) and one column per metric."""
+    rows = [["run", *keys]]
+    for name, m in metrics.items():
+        rows.append([name, *(_fmt(float(m.get(k, float("nan")))) for k in keys)])
+    widths = [max(len(r[i]) for r in rows) for i in range(len(rows[0]))]
+    lines = ["  ".join(cell.ljust(w) for cell, w in zip(r, widths, strict=True)).rstrip() for r in rows]
+    lines.insert(1, "  ".join("-" * w for w in widths))
+    return "\n".join(lines)
+
+
 def plot_body(results: Sequence[SimulationResult], path: Path, car: int = 0) -> Path:
     """Figures 6-8: bounce, pitch, roll (left) and their accelerations (right)."""
     plt = _matplotlib()
