@@ -36,7 +36,6 @@ __all__ = [
     "centroid_with_scratch",
     "clipped_union_centroid",
     "dense_lookup",
-    "make_scratch",
     "new_scratch",
     "schedule_input",
     "triangle_membership",
@@ -98,7 +97,7 @@ def _pieces(tri: np.ndarray, h: float, out: np.ndarray) -> int:
 
 
 class CentroidScratch(NamedTuple):
-    """Work arrays for :func:`centroid_with_scratch`, sized for ``n_sets`` output sets (allocate once)."""
+    """Work arrays for :func:`centroid_with_scratch`, sized by :func:`new_scratch`."""
 
     active: np.ndarray
     candidates: np.ndarray
@@ -106,18 +105,9 @@ class CentroidScratch(NamedTuple):
     pieces_b: np.ndarray
 
 
-def make_scratch(n_sets: int) -> CentroidScratch:
-    """Scratch arrays for centroids over ``n_sets`` output sets."""
-    return CentroidScratch(
-        np.empty(n_sets, dtype=np.int64),
-        np.empty(5 * n_sets + 9 * n_sets * (n_sets - 1) // 2 + 1),
-        np.empty((3, 2)),
-        np.empty((3, 2)),
-    )
-
-
 @njit(cache=True)
 def new_scratch(n_sets: int) -> CentroidScratch:
+    """Scratch arrays for centroids over ``n_sets`` output sets (allocate once, reuse every step)."""
     return CentroidScratch(
         np.empty(n_sets, dtype=np.int64),
         np.empty(5 * n_sets + 9 * n_sets * (n_sets - 1) // 2 + 1),
@@ -132,7 +122,7 @@ def centroid_with_scratch(tris: np.ndarray, heights: np.ndarray, scratch: Centro
 
     Returns NaN when no set has a positive height (no rule fired): callers guarantee that
     the input sets cover the input universe, which the calibration loader checks.
-    ``scratch`` comes from :func:`make_scratch` for ``n`` sets; nothing is allocated here.
+    ``scratch`` comes from :func:`new_scratch` for ``n`` sets; nothing is allocated here.
     """
     n = tris.shape[0]
     active = scratch.active
@@ -351,7 +341,7 @@ class ScheduleFam:
         z = min(1.0, max(-1.0, float(z)))
         lam, kd = schedule_eval(
             z, self.input_sets, self.lambda_sets, self.kd_sets, self.rule_lambda, self.rule_kd, hl, hk,
-            make_scratch(len(hl)), make_scratch(len(hk)),
+            new_scratch(len(hl)), new_scratch(len(hk)),
         )  # fmt: skip
         return self.sf2_lambda * lam, self.sf2_kd * kd
 
@@ -409,5 +399,5 @@ class FlcFam:
         e_n = min(1.0, max(-1.0, e_m / self.error_range_m))
         d_n = min(1.0, max(-1.0, e_dot_m_s / self.error_rate_range_m_per_s))
         heights = np.zeros(self.output_sets.shape[0])
-        scratch = make_scratch(len(heights))
+        scratch = new_scratch(len(heights))
         return self.force_range_n * flc_eval(e_n, d_n, self.input_sets, self.output_sets, self.rules, heights, scratch)

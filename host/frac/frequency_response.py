@@ -69,7 +69,7 @@ def measure_frequency_response(
     cal: Calibration,
     controller: str,
     excitation: str,
-    frequencies_hz: Sequence[float],
+    frequencies_hz: Sequence[float] | np.ndarray,
     *,
     amplitude_m: float = 0.01,
     max_road_velocity_m_s: float = 0.1,

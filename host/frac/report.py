@@ -35,7 +35,8 @@ def write_time_series(result: SimulationResult, path: Path, fmt: str = "npz", ca
     """Write one run's signals. NPZ keeps every car and signal; CSV one car, a column per signal and corner."""
     if fmt == "npz":
         out = path.with_suffix(".npz")
-        np.savez_compressed(out, t_s=result.t_s, **result.signals)
+        arrays: dict[str, np.ndarray] = {"t_s": result.t_s, **result.signals}
+        np.savez_compressed(out, **arrays)  # type: ignore[arg-type]
         return out
     if fmt != "csv":
         raise ValueError(f"unknown time-series format {fmt!r}; choose from {', '.join(TIME_SERIES_FORMATS)}")

@@ -71,6 +71,10 @@ class SimulationResult:
     settings: dict[str, object] = field(default_factory=dict)
 
     @property
+    def control_period_s(self) -> float:
+        return float(self.t_s[1] - self.t_s[0]) if len(self.t_s) > 1 else 1e-3
+
+    @property
     def n_cars(self) -> int:
         return int(self.static_tyre_load_n.shape[0])
 
@@ -93,7 +97,7 @@ class SimulationResult:
             tyre_force_n=s["dynamic_tyre_force_n"][:, car],
             static_load_n=self.static_tyre_load_n[car],
             force_n=s["force_applied_n"][:, car],
-            tail_s=min(0.5, 0.25 * len(self.t_s) * float(self.settings.get("control_period_s", 1e-3))),
+            tail_s=min(0.5, 0.25 * len(self.t_s) * self.control_period_s),
         )
 
     def car(self, index: int) -> dict[str, np.ndarray]:
