@@ -105,6 +105,53 @@ class SimulationResult:
         return {name: arr[:, index] for name, arr in self.signals.items()}
 
 
+class Recorder:
+    """Preallocated time series of a run: plant signals by name, plus any diagnostics dict per step.
+
+    ``record(k, plant, z, u, diagnostics)`` stores sample ``k``: the plant state now, the derived
+    outputs under road ``z`` (N, 4) and command ``u`` (N, 4), and each diagnostics array (N, 4)
+    as ``ctrl_<name>``. Used by closed-loop simulation and by the HIL plant node alike.
+    """
+
+    def __init__(self, names: Sequence[str] | None, n_steps: int, n_cars: int) -> None:
+        self.names = [] if names is None else list(names)
+        unknown = [s for s in self.names if s not in ALL_SIGNALS]
+        if unknown:
+            raise SimulationError(f"unknown signal(s) {', '.join(unknown)}; known: {', '.join(ALL_SIGNALS)}")
+        self.n_steps = n_steps
+        self._out = PlantOutputs.empty(n_cars)
+        self._rec: dict[str, np.ndarray] = {}
+        for name in self.names:
+            shape = (n_cars,) if name in BODY_SIGNALS else getattr(self._out, OUTPUT_SIGNALS[name]).shape
+            self._rec[name] = np.zeros((n_steps, *shape))
+        self._body = [(self._rec[nm], col) for nm, col in BODY_SIGNALS.items() if nm in self._rec]
+        self._fields = [(self._rec[nm], getattr(self._out, f)) for nm, f in OUTPUT_SIGNALS.items() if nm in self._rec]
+        self._diag: dict[str, np.ndarray] = {}
+
+    @property
+    def active(self) -> bool:
+        return bool(self.names)
+
+    def record(
+        self, k: int, plant: FullCarPlant, z: np.ndarray, u: np.ndarray, diagnostics: dict[str, np.ndarray] | None
+    ) -> None:
+        state = plant.state
+        record_outputs(state, z, u, plant.params, self._out)
+        for arr, col in self._body:
+            arr[k] = state[:, col]
+        for arr, src in self._fields:
+            arr[k] = src
+        for name, val in (diagnostics or {}).items():
+            if name not in self._diag:
+                self._diag[name] = np.zeros((self.n_steps, *np.shape(val)))
+            self._diag[name][k] = val
+
+    def signals(self, n_steps: int | None = None) -> dict[str, np.ndarray]:
+        """The recorded arrays (the first ``n_steps`` samples if given, e.g. of an interrupted run)."""
+        out = {**self._rec, **{f"ctrl_{name}": arr for name, arr in self._diag.items()}}
+        return out if n_steps is None else {k: v[:n_steps] for k, v in out.items()}
+
+
 def road_samples(roads: Sequence[Road], n_steps: int, plant: FullCarPlant) -> np.ndarray:
     """Road heights at every half sub-step of the run: shape ``(n_steps*2*substeps + 1, N, 4)``.
 
@@ -161,20 +208,8 @@ def simulate(
     n_steps = round(duration_s / period)
     z_all = road_samples(roads, n_steps, plant)
     stride = 2 * plant.substeps
-    names = [] if record is None else list(record)
-    unknown = [s for s in names if s not in ALL_SIGNALS]
-    if unknown:
-        raise SimulationError(f"unknown signal(s) {', '.join(unknown)}; known: {', '.join(ALL_SIGNALS)}")
-    out = PlantOutputs.empty(n)
-    rec: dict[str, np.ndarray] = {}
-    for name in names:
-        shape = (n,) if name in BODY_SIGNALS else getattr(out, OUTPUT_SIGNALS[name]).shape
-        rec[name] = np.zeros((n_steps, *shape))
-    diag_rec: dict[str, np.ndarray] = {}
+    recorder = Recorder(record, n_steps, n)
     meas = (np.zeros((n, 4)), np.zeros((n, 4)), np.zeros((n, 4)))
-    body_cols = [(rec[nm], col) for nm, col in BODY_SIGNALS.items() if nm in rec]
-    out_fields = [(rec[nm], getattr(out, f)) for nm, f in OUTPUT_SIGNALS.items() if nm in rec]
-    state = plant.state
     report_every = max(1, n_steps // 20)
     for k in range(n_steps):
         if commands is not None:
@@ -182,27 +217,17 @@ def simulate(
         plant.corner_measurements(meas)
         u = ctrl.step(*meas)
         z_half = z_all[k * stride : (k + 1) * stride + 1]
-        if names:
-            record_outputs(state, z_half[0], u, plant.params, out)
-            for arr, col in body_cols:
-                arr[k] = state[:, col]
-            for arr, src in out_fields:
-                arr[k] = src
-        if record_diagnostics and names:
-            for dname, val in ctrl.diagnostics().items():
-                if dname not in diag_rec:
-                    diag_rec[dname] = np.zeros((n_steps, *val.shape))
-                diag_rec[dname][k] = val
+        if recorder.active:
+            recorder.record(k, plant, z_half[0], u, ctrl.diagnostics() if record_diagnostics else None)
         plant.step(u, z_half)
         if progress is not None and (k + 1) % report_every == 0:
             progress((k + 1) / n_steps)
-    rec.update({f"ctrl_{name}": arr for name, arr in diag_rec.items()})
     static = np.tile(np.array(cal.vehicle.static_tyre_load_n()), (n, 1))
     return SimulationResult(
         controller=ctrl.name if isinstance(controller, Controller) else controller,
         road=roads[0].name,
         t_s=np.arange(n_steps) * period,
-        signals=rec,
+        signals=recorder.signals(),
         static_tyre_load_n=static,
         settings={"duration_s": n_steps * period, "control_period_s": period, "n_cars": n},
     )
