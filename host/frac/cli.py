@@ -280,6 +280,63 @@ def _cmd_sweep(args: argparse.Namespace) -> int:
 
 
 # ---------------------------------------------------------------------------
+# frac compare
+
+
+def _load_run_dir(path: Path) -> tuple[dict[str, dict[str, float]], dict[str, Path]]:
+    metrics_file = path / "metrics.json"
+    try:
+        doc = json.loads(metrics_file.read_text(encoding="utf-8"))
+        metrics = doc["controllers"]
+    except FileNotFoundError:
+        raise CliError(f"{metrics_file} not found: not a results folder of frac simulate or frac hil") from None
+    except (json.JSONDecodeError, KeyError, TypeError):
+        raise CliError(f"{metrics_file} is not a frac metrics file") from None
+    series = {p.stem.removeprefix("timeseries_"): p for p in path.glob("timeseries_*.npz")}
+    return metrics, series
+
+
+def _cmd_compare(args: argparse.Namespace) -> int:
+    import numpy as np
+
+    from frac.metrics import HEADLINE_KEYS
+    from frac.report import metrics_table
+
+    left, left_series = _load_run_dir(args.a)
+    right, right_series = _load_run_dir(args.b)
+    common = [name for name in left if name in right]
+    if not common:
+        raise CliError(f"no controller is in both {args.a} and {args.b}")
+    worst = 0.0
+    for name in common:
+        table = {f"{name} ({args.a.name})": left[name], f"{name} ({args.b.name})": right[name]}
+        print(metrics_table(table, HEADLINE_KEYS))
+        rel = [
+            abs(right[name][k] - left[name][k]) / abs(left[name][k])
+            for k in HEADLINE_KEYS
+            if isinstance(left[name].get(k), (int, float)) and isinstance(right[name].get(k), (int, float))
+            and abs(left[name][k]) > 1e-9
+        ]  # fmt: skip
+        worst = max([worst, *rel])
+        if name in left_series and name in right_series:
+            with np.load(left_series[name]) as fa, np.load(right_series[name]) as fb:
+                for sig in ("force_applied_n", "bounce_m"):
+                    if sig in fa and sig in fb:
+                        n = min(len(fa[sig]), len(fb[sig]))
+                        diff = float(np.max(np.abs(fa[sig][:n] - fb[sig][:n]))) if n else float("nan")
+                        print(f"  max |difference| of {sig} over {n} samples: {diff:.6g}")
+        print()
+    print(f"largest relative difference of a headline metric: {worst * 100:.3g} %")
+    if args.tolerance is not None and worst > args.tolerance:
+        print(
+            f"frac: error: difference {worst * 100:.3g} % exceeds --tolerance {args.tolerance * 100:g} %",
+            file=sys.stderr,
+        )
+        return 1
+    return 0
+
+
+# ---------------------------------------------------------------------------
 # small inspection commands
 
 
@@ -399,6 +456,17 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--quiet", action="store_true", help="no progress output")
     _add_calibration_option(p)
     p.set_defaults(func=_cmd_sweep)
+
+    p = sub.add_parser(
+        "compare",
+        help="compare two results folders (simulate vs simulate, simulate vs hil)",
+        description="Print the headline metrics of every controller present in both folders side by side, and the "
+        "largest difference of the force and bounce time series. Exit status 1 when --tolerance is exceeded.",
+    )
+    p.add_argument("a", type=Path, metavar="DIR_A", help="first results folder (has metrics.json)")
+    p.add_argument("b", type=Path, metavar="DIR_B", help="second results folder")
+    p.add_argument("--tolerance", type=float, metavar="FRACTION", help="fail above this relative metric difference")
+    p.set_defaults(func=_cmd_compare)
 
     p = sub.add_parser("roads", help="list road profiles and their options", description="List roads and options.")
     p.set_defaults(func=_cmd_roads)

@@ -92,3 +92,15 @@ def test_help_reads_like_a_manual():
     assert proc.returncode == 0
     for word in ("--controller", "--road", "--payload-kg", "metrics.json", "default:"):
         assert word in proc.stdout
+
+
+def test_compare_reports_identical_runs_as_identical_and_fails_over_tolerance(tmp_path: Path, capsys):
+    a, b, c = tmp_path / "a", tmp_path / "b", tmp_path / "c"
+    common = ["simulate", "--controller", "frac", "--duration", "1", "--no-plots", "--quiet"]
+    assert main([*common, "--out", str(a)]) == 0
+    assert main([*common, "--out", str(b)]) == 0
+    assert main([*common, "--out", str(c), "--payload-kg", "300"]) == 0
+    capsys.readouterr()
+    assert main(["compare", str(a), str(b), "--tolerance", "0"]) == 0
+    assert "max |difference| of force_applied_n over 1000 samples: 0" in capsys.readouterr().out
+    assert main(["compare", str(a), str(c), "--tolerance", "0.001"]) == 1
