@@ -38,7 +38,7 @@ add_library(frac_core STATIC ${FRAC_CORE_SOURCES})
 frac_configure_core_library(frac_core)
 
 if(NOT CMAKE_CROSSCOMPILING)
-    add_library(frac_sil SHARED ${FRAC_CORE_SOURCES})
+    add_library(frac_sil SHARED ${FRAC_CORE_SOURCES} ${FRAC_SIL_SOURCES})
     frac_configure_core_library(frac_sil)
     set_target_properties(frac_sil PROPERTIES
         POSITION_INDEPENDENT_CODE ON
@@ -90,6 +90,11 @@ set(FRAC_NM [==[${CMAKE_NM}]==])
 if(FRAC_BUILD_TESTS)
     enable_testing()
     add_subdirectory(tests/c)
+endif()
+
+# --- host port: frac-ecu, the ECU application on Linux SocketCAN --------------
+if(CMAKE_SYSTEM_NAME STREQUAL "Linux" AND NOT CMAKE_CROSSCOMPILING)
+    add_subdirectory(firmware/ports/linux)
 endif()
 
 message(STATUS "FRAC: ${CMAKE_C_COMPILER_ID} ${CMAKE_C_COMPILER_VERSION}, build type ${CMAKE_BUILD_TYPE}, "

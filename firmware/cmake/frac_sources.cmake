@@ -8,13 +8,28 @@
 #
 # Variables set:
 #   FRAC_SOURCE_ROOT        absolute path of the repository root
-#   FRAC_CORE_SOURCES       absolute paths of the core's C sources
+#   FRAC_CORE_SOURCES       absolute paths of the core's C sources (law + ECU application)
+#   FRAC_SIL_SOURCES        extra sources of the host-only shared library frac_sil
 #   FRAC_CORE_INCLUDE_DIRS  public include directories of the core
 
 get_filename_component(FRAC_SOURCE_ROOT "${CMAKE_CURRENT_LIST_DIR}/../.." ABSOLUTE)
 
 set(FRAC_CORE_SOURCES
     ${FRAC_SOURCE_ROOT}/firmware/src/frac_fixed.c
+    ${FRAC_SOURCE_ROOT}/firmware/src/frac_fam.c
+    ${FRAC_SOURCE_ROOT}/firmware/src/frac_law.c
+    ${FRAC_SOURCE_ROOT}/firmware/generated/frac_fam_tables.c
+    ${FRAC_SOURCE_ROOT}/firmware/generated/frac_calibration.c
+    ${FRAC_SOURCE_ROOT}/firmware/src/frac_e2e.c
+    ${FRAC_SOURCE_ROOT}/firmware/generated/frac_can.c
+    ${FRAC_SOURCE_ROOT}/firmware/src/frac_app.c
+)
+
+# Host-only entry points of the shared library frac_sil (Python SIL/HIL binding): batch steps
+# and ABI layout export. Portable C too, but no ECU image needs them, so they stay out of the
+# core (and out of the Cortex-M size budget).
+set(FRAC_SIL_SOURCES
+    ${FRAC_SOURCE_ROOT}/firmware/src/frac_sil.c
 )
 
 set(FRAC_CORE_INCLUDE_DIRS

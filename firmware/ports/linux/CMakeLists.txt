@@ -1,0 +1,29 @@
+# frac-ecu: the FRAC ECU application as a Linux process on SocketCAN (CAN FD).
+#
+# Added by the top-level CMakeLists.txt on native Linux builds only. Thin port:
+# argument parsing, the raw socket, the clock and the main loop; every check
+# and decision is in the portable frac_core (firmware/src/frac_app.c).
+#
+#   frac-ecu --channel vcan0 [--timer] [--quiet]        (docs/ecu.md)
+#
+# Tests (no SocketCAN needed):
+#   frac_ecu_usage               bad arguments: exit 2 with a one-line message
+#   frac_ecu_missing_interface   --channel of a non-existent interface: exit 2, "no such CAN interface"
+# On a vcan0 (tests/hil/run-vcan.sh --fd -- python3 firmware/ports/linux/smoke_ecu.py --ecu <path>)
+# smoke_ecu.py checks the ECU end to end.
+
+add_executable(frac-ecu frac_ecu_main.c frac_socketcan.c)
+target_link_libraries(frac-ecu PRIVATE frac_core)
+target_include_directories(frac-ecu PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
+set_target_properties(frac-ecu PROPERTIES C_STANDARD 99 C_STANDARD_REQUIRED ON C_EXTENSIONS OFF)
+
+if(FRAC_BUILD_TESTS)
+    add_test(NAME frac_ecu_usage
+        COMMAND sh -c "\"$1\" --channel; echo \"exit=$?\"" sh $<TARGET_FILE:frac-ecu>)
+    set_tests_properties(frac_ecu_usage PROPERTIES
+        PASS_REGULAR_EXPRESSION "unknown or incomplete argument '--channel'.*exit=2")
+    add_test(NAME frac_ecu_missing_interface
+        COMMAND sh -c "\"$1\" --channel fracnone0 --quiet; echo \"exit=$?\"" sh $<TARGET_FILE:frac-ecu>)
+    set_tests_properties(frac_ecu_missing_interface PROPERTIES
+        PASS_REGULAR_EXPRESSION "frac-ecu: fracnone0: no such CAN interface\nexit=2")
+endif()
