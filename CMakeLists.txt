@@ -92,6 +92,11 @@ if(FRAC_BUILD_TESTS)
     add_subdirectory(tests/c)
 endif()
 
+# --- on-target suites (QEMU Cortex-M images), cross builds only ---------------
+if(FRAC_CROSS_ARM AND FRAC_BUILD_TESTS)
+    add_subdirectory(firmware/ports/cortex-m)
+endif()
+
 # --- host port: frac-ecu, the ECU application on Linux SocketCAN --------------
 if(CMAKE_SYSTEM_NAME STREQUAL "Linux" AND NOT CMAKE_CROSSCOMPILING)
     add_subdirectory(firmware/ports/linux)

@@ -10,8 +10,12 @@
 #   tests/target/compare-host-target.sh --pair HOST_EXE TARGET_ELF [ARGS]
 #       compare one pair of already built images (ARGS: case selection for both).
 #
+# Images: frac_demo, frac_selftest (harness), frac_law_vectors (the FRAC law on the
+# recorded vectors of suites/frac_target_vectors.c), frac_app_cycle (the ECU
+# application's receive + step + transmit cycle on the same frames).
 # Also passes only if every run exits 0. Prints one line per comparison and the
-# summary line "N passed, N failed". Outputs are kept in BUILD_ROOT/target-compare/.
+# summary line "N passed, N failed". Outputs are kept in BUILD_ROOT/target-compare/
+# (NAME.host.txt / NAME.target.txt: the full outputs, C/S/K lines included).
 set -u
 
 here="$(cd "$(dirname "$0")" && pwd)"
@@ -20,7 +24,7 @@ run_qemu="$here/run-qemu.sh"
 build_root="$root/build"
 do_build=1
 jobs=2
-images=(frac_demo frac_selftest)
+images=(frac_demo frac_selftest frac_law_vectors frac_app_cycle)
 
 filter() { grep -E '^[TVER]( |$)' "$1" || true; }
 
@@ -47,7 +51,7 @@ compare_one() {
 }
 
 if [ "${1:-}" = "--pair" ]; then
-    [ $# -ge 3 ] || { sed -n '2,16p' "$0" >&2; exit 2; }
+    [ $# -ge 3 ] || { sed -n '2,21p' "$0" >&2; exit 2; }
     out="$build_root/target-compare"
     if compare_one "$(basename "$3")" "$2" "$3" "$out" "${4:-}"; then
         echo "1 passed, 0 failed"; exit 0
@@ -60,7 +64,7 @@ while getopts "B:j:nh" opt; do
         B) build_root="$(cd "$OPTARG" 2>/dev/null && pwd || echo "$OPTARG")" ;;
         j) jobs="$OPTARG" ;;
         n) do_build=0 ;;
-        *) sed -n '2,16p' "$0" >&2; exit 2 ;;
+        *) sed -n '2,21p' "$0" >&2; exit 2 ;;
     esac
 done
 shift $((OPTIND - 1))

@@ -6,6 +6,9 @@
 * tests/vectors/codec_vectors.{json,h}          from dbc/frac.dbc            (frac.codegen.codec_vectors)
 * firmware/generated/frac_fam_tables.{c,h}      from the default calibration (frac.codegen.fam_tables)
 * firmware/generated/frac_calibration.{c,h}     from the default calibration (frac.codegen.calibration_header)
+* firmware/ports/cortex-m/suites/frac_target_vectors.{c,h}
+                                                closed-loop float runs of the default calibration
+                                                (frac.codegen.target_vectors: on-target law vectors)
 
 ``python -m frac.codegen --check`` regenerates everything in memory (the codec in a temporary
 directory) and exits 1 with one line naming the stale files; nothing is written.
@@ -19,7 +22,7 @@ import tempfile
 from pathlib import Path
 
 from frac.calibration import CalibrationError, load_calibration
-from frac.codegen import REPO_ROOT, calibration_header, codec, codec_vectors, fam_tables
+from frac.codegen import REPO_ROOT, calibration_header, codec, codec_vectors, fam_tables, target_vectors
 
 
 def _relative(path: Path) -> str:
@@ -39,6 +42,7 @@ def all_outputs() -> dict[Path, str]:
     files.update(codec_vectors.outputs())
     files.update(fam_tables.outputs(cal))
     files.update(calibration_header.outputs(cal))
+    files.update(target_vectors.outputs(cal))
     return files
 
 

@@ -7,7 +7,7 @@
  *   wrap              -> times a loop of 2*10^8 instructions (SysTick wraps
  *                        1-2 times at -icount shift=3) against its known count
  */
-#include "frac_port.h"
+#include "frac_cm_port.h"
 #include "frac_runner.h"
 
 static void case_pass(void)
@@ -29,18 +29,18 @@ static void case_fault(void)
     __asm__ volatile("udf #0"); /* permanently undefined: HardFault on v6-M and v7-M */
 #else
     frac_out_str("F host-has-no-fault-case\n");
-    frac_port_exit(2);
+    frac_cm_port_exit(2);
 #endif
 }
 
 static void case_exit42(void)
 {
-    frac_port_exit(42);
+    frac_cm_port_exit(42);
 }
 
 static void case_args(void)
 {
-    const char *a = frac_port_cmdline();
+    const char *a = frac_cm_port_cmdline();
     int32_t n = 0;
     while (a[n] != '\0') {
         ++n;

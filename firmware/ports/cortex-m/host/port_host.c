@@ -9,11 +9,11 @@
 #include <string.h>
 
 #include "frac_cost.h"
-#include "frac_port.h"
+#include "frac_cm_port.h"
 
 static char s_args[256];
 
-void frac_port_init(int argc, char **argv)
+void frac_cm_port_init(int argc, char **argv)
 {
     size_t used = 0u;
     int i;
@@ -31,28 +31,28 @@ void frac_port_init(int argc, char **argv)
     s_args[used] = '\0';
 }
 
-const char *frac_port_cmdline(void)
+const char *frac_cm_port_cmdline(void)
 {
     return s_args;
 }
 
-void frac_port_write(const char *s, size_t n)
+void frac_cm_port_write(const char *s, size_t n)
 {
     (void)fwrite(s, 1, n, stdout);
 }
 
-void frac_port_flush(void)
+void frac_cm_port_flush(void)
 {
     (void)fflush(stdout);
 }
 
-void frac_port_exit(int status)
+void frac_cm_port_exit(int status)
 {
-    frac_port_flush();
+    frac_cm_port_flush();
     exit(status);
 }
 
-const char *frac_port_name(void)
+const char *frac_cm_port_name(void)
 {
     return "host";
 }

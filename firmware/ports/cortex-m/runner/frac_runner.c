@@ -6,7 +6,7 @@
  */
 #include "frac_runner.h"
 
-#include "frac_port.h"
+#include "frac_cm_port.h"
 
 static const char *s_case_name = "-";
 static int s_case_failed;
@@ -17,7 +17,7 @@ void frac_out_str(const char *s)
     while (s[n] != '\0') {
         ++n;
     }
-    frac_port_write(s, n);
+    frac_cm_port_write(s, n);
 }
 
 void frac_out_u64(uint64_t v)
@@ -29,13 +29,13 @@ void frac_out_u64(uint64_t v)
         buf[--i] = (char)('0' + (int)(v - q * 10u));
         v = q;
     } while (v != 0u);
-    frac_port_write(&buf[i], sizeof buf - i);
+    frac_cm_port_write(&buf[i], sizeof buf - i);
 }
 
 void frac_out_i64(int64_t v)
 {
     if (v < 0) {
-        frac_port_write("-", 1);
+        frac_cm_port_write("-", 1);
         /* Negate in unsigned arithmetic: well defined for INT64_MIN too. */
         frac_out_u64(0u - (uint64_t)v);
     } else {
@@ -45,12 +45,12 @@ void frac_out_i64(int64_t v)
 
 void frac_out_eol(void)
 {
-    frac_port_write("\n", 1);
+    frac_cm_port_write("\n", 1);
 }
 
 static void out_sp(void)
 {
-    frac_port_write(" ", 1);
+    frac_cm_port_write(" ", 1);
 }
 
 void frac_emit_i32(uint32_t index, const int32_t *v, size_t n)
@@ -203,12 +203,12 @@ int main(int argc, char **argv)
     int cal_ok = 1;
     const char *args;
 
-    frac_port_init(argc, argv);
-    args = frac_port_cmdline();
+    frac_cm_port_init(argc, argv);
+    args = frac_cm_port_cmdline();
     frac_out_str("# frac-runner suite=");
     frac_out_str(frac_suite_name);
     frac_out_str(" platform=");
-    frac_out_str(frac_port_name());
+    frac_out_str(frac_cm_port_name());
     frac_out_eol();
 
     if (frac_cost_available()) {
@@ -239,5 +239,5 @@ int main(int argc, char **argv)
     out_sp();
     frac_out_u64(failed);
     frac_out_eol();
-    frac_port_exit((failed == 0u && cal_ok) ? 0 : 1);
+    frac_cm_port_exit((failed == 0u && cal_ok) ? 0 : 1);
 }

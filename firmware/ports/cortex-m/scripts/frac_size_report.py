@@ -24,9 +24,14 @@ Budgets (JSON, see budgets.json) - groups of modules matched by fnmatch patterns
   {"groups": {"controller": {"modules": ["libfrac_core.a:*"], "flash_max": 12288,
                              "ram_max": 1024, "required": false}},
    "symbols": {"state_4_corners": {"symbols": ["frac_state*"], "max": 1024}}}
-A symbol budget sums the sizes (nm -S) of matching data symbols in the ELF given
+A symbol budget sums the sizes (nm -S) of matching data symbols in each ELF given
 with --elf. Groups/symbols that match nothing are reported "absent" and only fail
 when "required": true.
+
+A group or symbol budget with "images": [patterns] is checked only in the maps /
+ELFs whose image name (file name without .map/.elf) matches a pattern - e.g. the
+ECU application's modules in the image that links it - and must then be present
+in each of them if required. Pre-link (--objects) checks ignore "images".
 
 Exit status: 0 within budgets, 1 over budget / required item absent, 2 usage error.
 """
@@ -192,9 +197,24 @@ def print_table(title: str, mods) -> None:
     )
 
 
-def check_groups(budgets: dict, mods, label: str) -> list[str]:
+def image_name(path: Path) -> str:
+    """'build/frac_law_vectors.map' -> 'frac_law_vectors'."""
+    name = path.name
+    for suf in (".map", ".elf"):
+        if name.endswith(suf):
+            return name[: -len(suf)]
+    return name
+
+
+def applies(spec: dict, image: str | None) -> bool:
+    """Is a group/symbol budget checked in this image (None: pre-link objects, always)?"""
+    pats = spec.get("images")
+    return image is None or not pats or any(fnmatch.fnmatchcase(image, p) for p in pats)
+
+
+def check_groups(budgets: dict, mods, label: str, image: str | None = None) -> list[str]:
     failures = []
-    groups = budgets.get("groups", {})
+    groups = {k: g for k, g in budgets.get("groups", {}).items() if applies(g, image)}
     if groups:
         print(f"\nbudgets ({label})")
     for gname, g in groups.items():
@@ -227,7 +247,8 @@ def check_groups(budgets: dict, mods, label: str) -> list[str]:
 
 def check_symbols(budgets: dict, nm_tool: str, elf: Path | None) -> list[str]:
     failures: list[str] = []
-    specs = budgets.get("symbols", {})
+    image = image_name(elf) if elf else None
+    specs = {k: v for k, v in budgets.get("symbols", {}).items() if elf is None or applies(v, image)}
     if not specs:
         return failures
     print("\nsymbol budgets" + (f" ({elf})" if elf else ""))
@@ -253,7 +274,7 @@ def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--map", type=Path, action="append", default=[], help="GNU ld map file (post-link sizes)")
     ap.add_argument("--objects", type=Path, nargs="+", default=[], help="objects/archives (pre-link sizes)")
-    ap.add_argument("--elf", type=Path, help="linked image for symbol budgets")
+    ap.add_argument("--elf", type=Path, action="append", default=[], help="linked image(s) for symbol budgets")
     ap.add_argument("--budgets", type=Path, help="budgets JSON file")
     ap.add_argument("--size", default="arm-none-eabi-size")
     ap.add_argument("--nm", default="arm-none-eabi-nm")
@@ -272,15 +293,15 @@ def main(argv: list[str] | None = None) -> int:
         res = {k: outputs[k] for k in (".stack", ".heap") if k in outputs}
         if res:
             print("  reserved: " + ", ".join(f"{k} {v}" for k, v in res.items()))
-        failures += check_groups(budgets, mods, str(mp))
+        failures += check_groups(budgets, mods, str(mp), image_name(mp))
         report[str(mp)] = mods
     if args.objects:
         mods = sizes_from_objects(args.size, args.objects)
         print_table("objects (pre-link, upper bound)", mods)
         failures += check_groups(budgets, mods, "objects")
         report["objects"] = mods
-    if args.elf:
-        failures += check_symbols(budgets, args.nm, args.elf)
+    for elf in args.elf:
+        failures += check_symbols(budgets, args.nm, elf)
     if args.json:
         args.json.write_text(json.dumps(report, indent=1, sort_keys=True))
 

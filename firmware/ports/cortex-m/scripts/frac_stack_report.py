@@ -25,6 +25,17 @@ a static function is "file:name").
 
 With roots (from --root or budgets "stack.roots", fnmatch patterns on function
 names) each matching function's depth is checked against --max / "stack.max_bytes".
+"stack.roots" may also map each pattern to its own budget in bytes
+({"frac_controller_step": 512, "frac_app_on_frame": 768}). A pattern listed in
+"stack.required_roots" that matches no function fails the check (a build tree
+without the library's .ci/.su files must not pass silently).
+
+Indirect calls (function pointers) are resolved with budgets "stack.indirect":
+{"<caller>": ["<callee pattern>", ...]} - the caller's indirect call sites are
+taken to reach any function whose name matches a pattern (defined functions or
+"stack.external" entries, e.g. a stack allowance "frac_port.send" for the
+integrator's transmit callback). An indirect call without such an entry is
+reported (unsafe bound).
 
 Exit status: 0 ok, 1 over budget (or unsafe with --strict), 2 usage error.
 """
@@ -121,8 +132,19 @@ def main(argv: list[str] | None = None) -> int:
     externals: dict[str, int] = {k: int(v) for k, v in budgets.get("external", {}).items()}
     if args.cpu:
         externals.update({k: int(v) for k, v in budgets.get("external_by_cpu", {}).get(args.cpu, {}).items()})
-    roots = args.root or budgets.get("roots", [])
-    limit = args.max if args.max is not None else budgets.get("max_bytes")
+    default_limit = args.max if args.max is not None else budgets.get("max_bytes")
+    cfg_roots = budgets.get("roots", [])
+    root_limits: dict[str, int | None] = (
+        {p: default_limit for p in args.root}
+        if args.root
+        else {p: int(v) for p, v in cfg_roots.items()}
+        if isinstance(cfg_roots, dict)
+        else {p: default_limit for p in cfg_roots}
+    )
+    roots = list(root_limits)
+    limit = default_limit
+    indirect: dict[str, list[str]] = {k: list(v) for k, v in budgets.get("indirect", {}).items()}
+    required_roots: list[str] = [] if args.root else list(budgets.get("required_roots", []))
 
     ci_files, su_files = collect(args.paths)
     warnings: list[str] = []
@@ -179,13 +201,23 @@ def main(argv: list[str] | None = None) -> int:
         if fn.qual.startswith("dynamic"):
             issues.add(f"dynamic frame in {fn.name} ({fn.qual})")
         best, best_path = 0, []
+        targets: list[Func] = []
         for c in sorted(fn.callees):
             if c == INDIRECT:
-                issues.add(f"indirect call in {fn.name}")
+                pats = indirect.get(fn.name)
+                if not pats:
+                    issues.add(f"indirect call in {fn.name}")
+                    continue
+                hits = [funcs[k] for n, keys in sorted(by_name.items()) for k in keys
+                        if funcs[k].frame is not None and any(fnmatch.fnmatchcase(n, p) for p in pats)]
+                hits += [Func(n, n) for n in sorted(externals) if any(fnmatch.fnmatchcase(n, p) for p in pats)]
+                if not hits:
+                    issues.add(f"indirect call in {fn.name}: no function matches {pats}")
+                targets += hits
                 continue
             cf = resolve(c)
-            if cf is None:
-                cf = Func(c, c)
+            targets.append(cf if cf is not None else Func(c, c))
+        for cf in targets:
             d, p, iss = depth(cf)
             issues |= iss
             if d > best:
@@ -206,18 +238,26 @@ def main(argv: list[str] | None = None) -> int:
 
     failures: list[str] = []
     if roots:
-        print(f"\nroots (budget {limit if limit is not None else '-'} bytes each)")
-        matched = [(r, f) for r, f in rows if any(fnmatch.fnmatchcase(f.name, p) for p in roots)]
+        print(f"\nroots (budget in bytes per root; default {limit if limit is not None else '-'})")
+        matched = []
+        for r, f in rows:
+            pats = [p for p in roots if fnmatch.fnmatchcase(f.name, p)]
+            if pats:
+                matched.append((r, f, root_limits[pats[0]]))
         if not matched:
             print(f"  no function matches {roots}")
-        for (d, path, iss), f in matched:
-            ok = limit is None or d <= limit
+        for p in required_roots:
+            if not any(fnmatch.fnmatchcase(f.name, p) for _r, f, _lim in matched):
+                print(f"  {p:<36}   FAIL (required root, not found)")
+                failures.append(f"{p}: required root not found in the .ci/.su files")
+        for (d, path, iss), f, lim in matched:
+            ok = lim is None or d <= lim
             flag = "ok" if ok else "OVER"
-            print(f"  {f.name:<36}{d:>6} {flag}  {' > '.join(path)}")
+            print(f"  {f.name:<36}{d:>6} /{lim if lim is not None else '-':>5} {flag}  {' > '.join(path)}")
             for i in sorted(iss):
                 print(f"      note: {i}")
             if not ok:
-                failures.append(f"{f.name}: {d} > {limit} bytes")
+                failures.append(f"{f.name}: {d} > {lim} bytes")
             if args.strict and iss:
                 failures.append(f"{f.name}: unsafe bound ({'; '.join(sorted(iss))})")
     if failures:

@@ -1,12 +1,12 @@
 /*
- * port_target.c - frac_port_* on a bare-metal Cortex-M under QEMU:
+ * port_target.c - frac_cm_port_* (include/frac_cm_port.h) on a bare-metal Cortex-M under QEMU:
  * output through semihosting SYS_WRITE to the host's stdout (":tt"),
  * exit status through SYS_EXIT_EXTENDED.
  *
  * Exit status convention: 0 all passed, 1 a check failed, 2 fault or
  * unexpected exception (an "F ..." line is printed first).
  */
-#include "frac_port.h"
+#include "frac_cm_port.h"
 
 #include "frac_semihost.h"
 
@@ -26,7 +26,7 @@ static int32_t s_stdout = -1;
 static char s_cmdline[256];
 static const char *s_args = "";
 
-void frac_port_init(int argc, char **argv)
+void frac_cm_port_init(int argc, char **argv)
 {
     const char *p;
     (void)argc;
@@ -46,12 +46,12 @@ void frac_port_init(int argc, char **argv)
     }
 }
 
-const char *frac_port_cmdline(void)
+const char *frac_cm_port_cmdline(void)
 {
     return s_args;
 }
 
-void frac_port_flush(void)
+void frac_cm_port_flush(void)
 {
     if (s_len == 0u) {
         return;
@@ -65,24 +65,24 @@ void frac_port_flush(void)
     s_len = 0u;
 }
 
-void frac_port_write(const char *s, size_t n)
+void frac_cm_port_write(const char *s, size_t n)
 {
     size_t i;
     for (i = 0; i < n; ++i) {
         s_buf[s_len++] = s[i];
         if (s[i] == '\n' || s_len == FRAC_PORT_BUF) {
-            frac_port_flush();
+            frac_cm_port_flush();
         }
     }
 }
 
-void frac_port_exit(int status)
+void frac_cm_port_exit(int status)
 {
-    frac_port_flush();
+    frac_cm_port_flush();
     frac_semi_exit(status);
 }
 
-const char *frac_port_name(void)
+const char *frac_cm_port_name(void)
 {
     return FRAC_PORT_CPU_NAME "/" FRAC_PORT_BOARD_NAME;
 }
@@ -100,7 +100,7 @@ static void put_hex(uint32_t v)
         b[2 + i] = digits[(v >> (28 - 4 * i)) & 0xFu];
     }
     b[10] = ' ';
-    frac_port_write(b, sizeof b);
+    frac_cm_port_write(b, sizeof b);
 }
 
 void frac_fault_report(const uint32_t *frame, uint32_t exc_return);
@@ -110,7 +110,7 @@ void frac_fault_report(const uint32_t *frame, uint32_t exc_return)
 {
     uint32_t ipsr;
     __asm__ volatile("mrs %0, ipsr" : "=r"(ipsr));
-    frac_port_write("\nF ", 3);
+    frac_cm_port_write("\nF ", 3);
     put_hex(ipsr);
     put_hex(frame[6]); /* stacked PC */
     put_hex(frame[5]); /* stacked LR */
@@ -120,6 +120,6 @@ void frac_fault_report(const uint32_t *frame, uint32_t exc_return)
     put_hex(*(volatile uint32_t *)0xE000ED28u); /* CFSR */
     put_hex(*(volatile uint32_t *)0xE000ED2Cu); /* HFSR */
 #endif
-    frac_port_write("\n", 1);
-    frac_port_exit(2);
+    frac_cm_port_write("\n", 1);
+    frac_cm_port_exit(2);
 }

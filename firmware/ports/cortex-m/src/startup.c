@@ -5,11 +5,11 @@
  *
  * Sequence: copy .data, zero .bss, (optional) enable divide-by-zero trap,
  * run constructors (__libc_init_array -> _init + .init_array), main(),
- * then frac_port_exit(status) -> semihosting SYS_EXIT_EXTENDED.
+ * then frac_cm_port_exit(status) -> semihosting SYS_EXIT_EXTENDED.
  */
 #include <stdint.h>
 
-#include "frac_port.h"
+#include "frac_cm_port.h"
 
 /* Linker-script symbols (ld/frac_sections.ld). */
 extern uint32_t __data_load__[];
@@ -82,5 +82,5 @@ void Reset_Handler(void)
         initialise_monitor_handles();
     }
     __libc_init_array();
-    frac_port_exit(main(0, (char **)0));
+    frac_cm_port_exit(main(0, (char **)0));
 }
