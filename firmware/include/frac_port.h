@@ -18,9 +18,6 @@
  * subtracts two times (modulo 2^32), so the wrap after 71.6 minutes is harmless
  * as long as frac_app_poll()/frac_app_tick() run at least every 35 minutes
  * (docs/ecu.md, "Time").
- *
- * Note: firmware/ports/cortex-m/include/ has an unrelated test-image header of
- * the same file name; this one uses its own include guard.
  */
 #ifndef FRAC_APP_PORT_H
 #define FRAC_APP_PORT_H

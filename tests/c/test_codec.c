@@ -51,6 +51,43 @@ static void test_crc8h2f_check_value_is_0xdf(void **state)
     assert_int_equal(frac_e2e_crc8h2f(NULL, 0u), 0x00u);
 }
 
+/* Bitwise CRC8H2F straight from the definition (poly 0x2F, init 0xFF, xor-out 0xFF, MSB first). */
+static uint8_t crc8h2f_reference(const uint8_t *data, size_t len)
+{
+    uint8_t crc = 0xFFu;
+    size_t i;
+    for (i = 0u; i < len; ++i) {
+        int bit;
+        crc = (uint8_t)(crc ^ data[i]);
+        for (bit = 0; bit < 8; ++bit) {
+            crc = (uint8_t)(((crc & 0x80u) != 0u) ? (uint8_t)((uint8_t)(crc << 1) ^ 0x2Fu) : (uint8_t)(crc << 1));
+        }
+    }
+    return (uint8_t)(crc ^ 0xFFu);
+}
+
+/* Every table entry is reached by some single byte (entry = 0xFF ^ b), and longer inputs chain them. */
+static void test_crc8h2f_table_matches_bitwise_definition(void **state)
+{
+    uint8_t buf[9];
+    uint32_t seed = 12345u;
+    unsigned b;
+    int n;
+    (void)state;
+    for (b = 0u; b < 256u; ++b) {
+        const uint8_t byte = (uint8_t)b;
+        assert_int_equal(frac_e2e_crc8h2f(&byte, 1u), crc8h2f_reference(&byte, 1u));
+    }
+    for (n = 0; n < 2000; ++n) {
+        size_t i;
+        for (i = 0u; i < sizeof buf; ++i) {
+            seed = seed * 1103515245u + 12345u;
+            buf[i] = (uint8_t)(seed >> 16);
+        }
+        assert_int_equal(frac_e2e_crc8h2f(buf, sizeof buf), crc8h2f_reference(buf, sizeof buf));
+    }
+}
+
 static void test_crc8h2f_autosar_examples(void **state)
 {
     size_t i;
@@ -375,6 +412,7 @@ int main(void)
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(test_crc8h2f_check_value_is_0xdf),
         cmocka_unit_test(test_crc8h2f_autosar_examples),
+        cmocka_unit_test(test_crc8h2f_table_matches_bitwise_definition),
         cmocka_unit_test(test_rx_vectors_unpack_to_cantools_raw),
         cmocka_unit_test(test_tx_vectors_pack_to_cantools_bytes),
         cmocka_unit_test(test_every_vector_crc_matches_python),
