@@ -30,6 +30,7 @@ set(FRAC_CORE_SOURCES
 # core (and out of the Cortex-M size budget).
 set(FRAC_SIL_SOURCES
     ${FRAC_SOURCE_ROOT}/firmware/src/frac_sil.c
+    ${FRAC_SOURCE_ROOT}/firmware/src/frac_sil_app.c  # the in-process ECU of the HIL harness (docs/hil.md)
 )
 
 set(FRAC_CORE_INCLUDE_DIRS

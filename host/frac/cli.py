@@ -337,6 +337,81 @@ def _cmd_compare(args: argparse.Namespace) -> int:
 
 
 # ---------------------------------------------------------------------------
+# frac hil
+
+
+def _cmd_hil(args: argparse.Namespace) -> int:
+    import signal
+
+    from frac.firmware import FirmwareError
+    from frac.hil import HilConfig, HilError, HilRunError, parse_fault, parse_tester_action, run_hil
+    from frac.hil.results import hil_metrics, write_hil_results
+    from frac.report import metrics_table
+    from frac.road import make_road
+
+    def on_sigterm(signum: int, frame: object) -> None:
+        raise KeyboardInterrupt
+
+    cal = _load(args)
+    options: dict[str, Any] = _key_values(args.road_option, "--road-option")
+    if args.speed is not None:
+        options["speed_m_per_s"] = args.speed
+    road = make_road(args.road, cal.vehicle, **options)
+    duration = args.duration if args.duration is not None else road.default_duration_s
+    if args.external_ecu and args.ecu is not None:
+        raise CliError("--ecu PATH starts frac-ecu; --external-ecu uses one already on the bus: give one of them")
+    ecu_kind = "external" if args.external_ecu else ("process" if args.ecu is not None else None)
+    out_dir = _prepare_out(args.out)
+    try:
+        cfg = HilConfig(
+            road=road, duration_s=duration, interface=args.interface, channel=args.channel, ecu=ecu_kind,
+            ecu_path=args.ecu, reference=args.reference, timing=args.timing, time_scale=args.time_scale,
+            response_timeout_s=args.response_timeout, faults=[parse_fault(f) for f in args.fault or ()],
+            tester=[parse_tester_action(t) for t in args.tester or ()], imperfections=_imperfections(args),
+            log_path=None if args.log_format == "none" else out_dir / "bus", log_format=args.log_format,
+            progress=_progress("hil", args.quiet),
+        )  # fmt: skip
+        cfg.check()
+        if args.calibration is not None and cfg.resolved_ecu() == "process":
+            print("frac: warning: frac-ecu runs its built-in calibration (firmware/generated); --calibration "
+                  "applies to the plant only", file=sys.stderr)  # fmt: skip
+        print(f"road {road.describe()}, {duration:g} s, {cfg.timing}, {cfg.interface}:{cfg.channel}, ECU "
+              f"{cfg.resolved_ecu()}", file=sys.stderr)  # fmt: skip
+        previous = signal.signal(signal.SIGTERM, on_sigterm)
+        try:
+            result = run_hil(cal, cfg)
+        finally:
+            signal.signal(signal.SIGTERM, previous)
+    except HilRunError as exc:
+        if exc.partial is not None:
+            write_hil_results(exc.partial, out_dir, args.format, plots=False)
+            print(f"kept {exc.partial.completed_cycles} cycles of results and the bus log in {out_dir}",
+                  file=sys.stderr)  # fmt: skip
+        if isinstance(exc.__cause__, KeyboardInterrupt):
+            raise KeyboardInterrupt from None  # main(): "frac: interrupted", exit 130
+        raise CliError(str(exc)) from None
+    except (HilError, FirmwareError) as exc:
+        raise CliError(str(exc)) from None
+    written = write_hil_results(result, out_dir, args.format, plots=not args.no_plots)
+    print(metrics_table({result.simulation.controller: hil_metrics(result)}))
+    h = result.harness
+    print(f"\n{result.completed_cycles} cycles: {h['actuator_commands']} ActuatorCmd, {len(result.status)} status "
+          f"frames, {h['cycles_without_command']} cycles without a command, "
+          f"{h['actuator_rejected']} commands rejected")  # fmt: skip
+    if result.reference_counters:
+        print(f"reference ECU: {h['reference_mismatches']} mismatching frames"
+              + (f" (first: {result.first_mismatch})" if result.first_mismatch else ""))  # fmt: skip
+    for fault in result.faults:
+        print(f"fault {fault['fault']}: {fault['affected']} frames/cycles affected")
+    if result.realtime is not None:
+        print("\n".join(result.realtime.lines()))
+    log = f", bus log {result.bus_log}" if result.bus_log else ""
+    print(f"wrote {out_dir / 'metrics.json'}, {out_dir / 'hil.json'}, time series ({args.format}){log} and "
+          f"{sum(p.suffix == '.png' for p in written)} plots to {out_dir}")  # fmt: skip
+    return 0
+
+
+# ---------------------------------------------------------------------------
 # small inspection commands
 
 
@@ -467,6 +542,56 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("b", type=Path, metavar="DIR_B", help="second results folder")
     p.add_argument("--tolerance", type=float, metavar="FRACTION", help="fail above this relative metric difference")
     p.set_defaults(func=_cmd_compare)
+
+    p = sub.add_parser(
+        "hil",
+        help="hardware-in-the-loop run: the simulated car on a CAN FD bus against the FRAC ECU",
+        description=(
+            "Run the full car as the sensor and actuator nodes of a CAN FD bus (dbc/frac.dbc) against the FRAC ECU. "
+            "Default: python-can's virtual bus with the ECU's C application loaded in-process (no kernel CAN "
+            "needed). --interface socketcan --channel vcan0 starts frac-ecu (or uses --external-ecu). Lockstep "
+            "timing is deterministic (bit-identical forces to 'frac simulate --controller frac-fixed'); realtime runs "
+            "on the wall clock and reports latency, jitter and deadline misses. Writes DIR/metrics.json, "
+            "DIR/timeseries_frac-fixed.npz (same layout as 'frac simulate': 'frac compare' works), DIR/hil.json "
+            "(counters, faults, timing), plots and the bus log DIR/bus.log. Faults and tester actions: docs/hil.md."
+        ),
+        formatter_class=argparse.ArgumentDefaultsHelpFormatter,
+    )
+    p.add_argument("--interface", choices=("virtual", "socketcan"), default="virtual", help="python-can interface")
+    p.add_argument("--channel", default="vcan0", help="CAN channel (socketcan: a CAN FD interface, mtu 72)")
+    p.add_argument("--ecu", type=Path, metavar="PATH", default=None,
+                   help="frac-ecu binary to start (socketcan); default there: FRAC_ECU or the CMake build's "
+                        "build/host/firmware/ports/linux/frac-ecu, built on demand")  # fmt: skip
+    p.add_argument("--external-ecu", action="store_true", help="talk to an ECU already on the bus (e.g. a board)")
+    p.add_argument("--reference", action=argparse.BooleanOptionalAction, default=None,
+                   help="mirror the ECU with the in-process reference ECU (exact frame counts, mismatch check); "
+                        "default: on for a started frac-ecu, off for --external-ecu")  # fmt: skip
+    p.add_argument("--timing", choices=("lockstep", "realtime"), default="lockstep",
+                   help="lockstep: wait for each cycle's answer (deterministic); realtime: absolute wall-clock "
+                        "deadlines at the control rate")  # fmt: skip
+    p.add_argument("--time-scale", type=float, default=1.0, metavar="X",
+                   help="realtime: wall-clock rate = control rate x X (0.1: ten times slower)")  # fmt: skip
+    p.add_argument("--response-timeout", type=float, default=2.0, metavar="S",
+                   help="longest wait for the ECU's answer to a cycle, s (then: error naming the cycle)")  # fmt: skip
+    p.add_argument("--tester", action="append", metavar="T:ACTION",
+                   help="tester action at T s, repeatable: T:mode=passive|fixed|fuzzy, T:reset, "
+                        "T:mode=fuzzy,reset")  # fmt: skip
+    p.add_argument("--fault", action="append", metavar="KIND:OPTS",
+                   help="fault injection, repeatable, e.g. drop:corner=FL,t=1.0-1.5; kinds: drop delay duplicate "
+                        "bad_crc frozen_counter wrong_dlc out_of_range sensor_fault freeze flood ecu_kill")  # fmt: skip
+    p.add_argument("--road", default="ramp", choices=ROAD_NAMES, help="road profile ('frac roads' lists options)")
+    p.add_argument("--road-option", action="append", metavar="KEY=VALUE", help="road option, repeatable")
+    p.add_argument("--speed", type=float, metavar="M/S", help="vehicle speed, m/s (default: calibration, 20)")
+    p.add_argument("--duration", type=float, metavar="S", help="simulated time, s (default: the road's recommendation)")
+    p.add_argument("--out", type=Path, default=Path("results/hil"), metavar="DIR", help="output folder")
+    p.add_argument("--format", choices=("npz", "csv"), default="npz", help="time-series file format")
+    p.add_argument("--log-format", choices=("log", "asc", "blf", "none"), default="log",
+                   help="bus log DIR/bus.<fmt>: candump .log, Vector ASC or BLF, or none")  # fmt: skip
+    p.add_argument("--no-plots", action="store_true", help="skip the PNG plots")
+    p.add_argument("--quiet", action="store_true", help="no progress output")
+    _add_calibration_option(p)
+    _add_plant_options(p)
+    p.set_defaults(func=_cmd_hil)
 
     p = sub.add_parser("roads", help="list road profiles and their options", description="List roads and options.")
     p.set_defaults(func=_cmd_roads)

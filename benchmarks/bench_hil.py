@@ -1,0 +1,104 @@
+"""HIL speed: control cycles per second in lockstep, and real-time response figures (issue 6).
+
+Run on any machine (python-can virtual bus, embedded ECU):
+
+    .venv/bin/python benchmarks/bench_hil.py [--cycles 3000] [--json FILE]
+
+and on a real vcan0 (frac-ecu process), e.g. inside the test VM:
+
+    tests/hil/run-vcan.sh --fd -- python benchmarks/bench_hil.py --vcan --json "$FRAC_VCAN_RESULTS/bench.json"
+
+Figures: lockstep cycles/s over each bus with the bus log on and off, SIL steps/s of the same
+scenario in the same process (``simulate(cal, "frac-fixed", ...)``) and the ratio HIL/SIL; real-time
+runs at the given time scales: ECU response latency (median, p99, max), wake-up jitter, deadline
+misses. Prints measured numbers only; the first run of each kind is a warm-up (JIT, library load).
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import platform
+import tempfile
+import time
+from pathlib import Path
+from typing import Any
+
+from frac.calibration import Calibration, load_calibration
+from frac.hil import HilConfig, run_hil
+from frac.road import make_road
+from frac.simulate import simulate
+
+
+def _road(cal: Calibration) -> Any:
+    return make_road("ramp", cal.vehicle, start_m=2.0)
+
+
+def sil_rate(cal: Calibration, cycles: int) -> float:
+    period = cal.timing.control_period_s
+    simulate(cal, "frac-fixed", _road(cal), 20 * period)
+    t0 = time.perf_counter()
+    simulate(cal, "frac-fixed", _road(cal), cycles * period)
+    return cycles / (time.perf_counter() - t0)
+
+
+def hil_rate(cal: Calibration, interface: str, cycles: int, log: bool) -> float:
+    period = cal.timing.control_period_s
+    with tempfile.TemporaryDirectory() as tmp:
+        cfg = HilConfig(road=_road(cal), duration_s=20 * period, interface=interface,
+                        log_path=Path(tmp) / "bus" if log else None)  # fmt: skip
+        run_hil(cal, cfg)
+        cfg.duration_s = cycles * period
+        result = run_hil(cal, cfg)
+    return cycles / result.timings_s["run_s"]
+
+
+def realtime(cal: Calibration, interface: str, cycles: int, scale: float) -> dict[str, Any]:
+    cfg = HilConfig(road=_road(cal), duration_s=cycles * cal.timing.control_period_s, interface=interface,
+                    timing="realtime", time_scale=scale, response_timeout_s=10.0)  # fmt: skip
+    report = run_hil(cal, cfg).realtime
+    assert report is not None
+    return report.as_dict()
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=(__doc__ or "").splitlines()[0])
+    ap.add_argument("--cycles", type=int, default=3000, help="control cycles per lockstep run")
+    ap.add_argument("--rt-cycles", type=int, default=2000, help="control cycles per real-time run")
+    ap.add_argument("--scales", default="1,0.5", help="real-time time scales, comma-separated")
+    ap.add_argument("--vcan", action="store_true", help="also over socketcan vcan0 against frac-ecu")
+    ap.add_argument("--json", type=Path, help="append the figures as one JSON line to this file")
+    args = ap.parse_args()
+    cal = load_calibration()
+    where = os.environ.get("FRAC_VCAN_PATH", "no vcan runner")
+    print(f"HIL benchmark: {platform.node()} kernel {platform.release()}, {where}, {args.cycles} lockstep cycles")
+    doc: dict[str, Any] = {"kernel": platform.release(), "vcan_path": where, "cycles": args.cycles}
+    sil = sil_rate(cal, args.cycles)
+    doc["sil_steps_per_s"] = sil
+    print(f"{'SIL frac-fixed (simulate)':42s} {sil:10.0f} steps/s")
+    interfaces = ["virtual", *(["socketcan"] if args.vcan else [])]
+    for interface in interfaces:
+        for log in (False, True):
+            rate = hil_rate(cal, interface, args.cycles, log)
+            key = f"lockstep_{interface}{'_log' if log else ''}"
+            doc[key] = rate
+            label = f"lockstep {interface}{' + candump log' if log else ''}"
+            print(f"{label:42s} {rate:10.0f} cycles/s   ({rate / sil:.3f} x SIL)")
+    for interface in interfaces:
+        for scale in (float(s) for s in args.scales.split(",")):
+            r = realtime(cal, interface, args.rt_cycles, scale)
+            doc[f"realtime_{interface}_x{scale:g}"] = r
+            lat, jit = r["latency"], r["jitter"]
+            lat_text = (f"latency median {lat['median_ms']:.3f} p99 {lat['p99_ms']:.3f} max {lat['max_ms']:.3f} ms"
+                        if lat else "no answer in time")  # fmt: skip
+            print(f"real time {interface} x{scale:g} ({1000 * scale:.0f} Hz wall): {lat_text}; jitter median "
+                  f"{jit['median_ms']:.3f} p99 {jit['p99_ms']:.3f} max {jit['max_ms']:.3f} ms; deadline misses "
+                  f"{r['deadline_misses']}/{r['cycles']}, overruns {r['overruns']}")  # fmt: skip
+    if args.json is not None:
+        with args.json.open("a", encoding="utf-8") as fh:
+            fh.write(json.dumps(doc) + "\n")
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,94 @@
+"""HIL result files, in the layout of ``frac simulate`` so ``frac compare results/simulate results/hil`` works.
+
+``OUT/metrics.json``               {"settings": ..., "controllers": {"frac-fixed": {metric: value}}}
+``OUT/timeseries_frac-fixed.npz``  (or .csv) every plant signal of ``frac simulate`` plus the ECU series
+                                   ``ecu_mode``, ``ecu_corner_fault``, ``ecu_force_saturated``,
+                                   ``ecu_rho_hat``, ``ecu_rho_hat_d_n`` (last status frame, held per
+                                   cycle; NaN before the first) and ``ecu_commands`` (commands per cycle)
+``OUT/hil.json``                   counters of the harness, the ECU and the reference ECU, faults,
+                                   real-time figures, error (if the run stopped early)
+``OUT/*.png``                      the plots of ``frac simulate`` and ``ecu_status.png``
+``OUT/bus.log``                    (written during the run by :class:`~frac.hil.bus.BusLog`)
+"""
+
+from __future__ import annotations
+
+import json
+import math
+from pathlib import Path
+
+import numpy as np
+
+from frac.hil.session import HilResult
+from frac.report import plot_simulation, write_metrics_json, write_time_series
+
+
+def hil_metrics(result: HilResult) -> dict[str, float]:
+    """The ride metrics of ``frac simulate`` for the HIL run ({} if the run is too short for them)."""
+    if result.completed_cycles < 4:
+        return {}
+    try:
+        return result.simulation.metrics()
+    except (ValueError, IndexError, ZeroDivisionError):
+        return {}
+
+
+def _json_clean(obj: object) -> object:
+    if isinstance(obj, float) and not math.isfinite(obj):
+        return None
+    if isinstance(obj, dict):
+        return {k: _json_clean(v) for k, v in obj.items()}
+    if isinstance(obj, list | tuple):
+        return [_json_clean(v) for v in obj]
+    if isinstance(obj, np.generic):
+        return obj.item()
+    return obj
+
+
+def plot_ecu_status(result: HilResult, path: Path) -> Path:
+    """Commanded force, fault bits and ρ̂ per corner from the bus."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    from frac.calibration import CORNERS
+
+    s = result.simulation.signals
+    t = result.simulation.t_s
+    fig, axes = plt.subplots(3, 1, figsize=(11, 8), sharex=True)
+    for j, c in enumerate(CORNERS):
+        axes[0].plot(t, s["force_commanded_n"][:, 0, j], lw=1.0, label=c)
+        axes[1].step(t, s["ecu_corner_fault"][:, 0, j] + 1.2 * j, where="post", lw=1.0, label=c)
+        axes[2].plot(t, s["ecu_rho_hat"][:, 0, j], lw=1.0, label=c)
+    axes[0].set_ylabel("ActuatorCmd (N)")
+    axes[1].set_ylabel("CornerFault (offset per corner)")
+    axes[2].set_ylabel("ρ̂ (EcuRhoHat)")
+    axes[2].set_xlabel("time (s)")
+    for ax in axes:
+        ax.grid(alpha=0.3)
+        ax.legend(loc="best", fontsize=8, ncol=4)
+    fig.suptitle(f"ECU over the bus, road '{result.simulation.road}'")
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    return path
+
+
+def write_hil_results(result: HilResult, out_dir: Path, fmt: str = "npz", plots: bool = True) -> list[Path]:
+    """Write metrics.json, the time series, hil.json and (``plots``) the PNGs; returns the files written."""
+    out_dir.mkdir(parents=True, exist_ok=True)
+    name = result.simulation.controller
+    written = [
+        write_time_series(result.simulation, out_dir / f"timeseries_{name}", fmt),
+        write_metrics_json(
+            {name: hil_metrics(result)}, out_dir / "metrics.json", {**result.settings, "error": result.error}
+        ),
+    ]
+    hil_json = out_dir / "hil.json"
+    hil_json.write_text(json.dumps(_json_clean(result.summary()), indent=2) + "\n", encoding="utf-8")
+    written.append(hil_json)
+    if plots and result.completed_cycles >= 2:
+        written += plot_simulation([result.simulation], out_dir)
+        written.append(plot_ecu_status(result, out_dir / "ecu_status.png"))
+    return written

@@ -1,0 +1,307 @@
+"""One HIL run from start to finish: bus, ECU, bus log, plant node, results (``frac hil`` and the Python API).
+
+:func:`run_hil` opens the bus, starts (or attaches to) the ECU, runs the plant node and returns a
+:class:`HilResult`. On any error it still closes the log (flushed) and stops the ECU, and
+raises :class:`HilRunError` whose ``partial`` holds everything recorded up to the failing
+cycle, so the caller can write it (the CLI does: no data already produced is lost).
+
+ECU choices (:attr:`HilConfig.ecu`):
+
+* ``embedded`` (default on ``virtual``): the C application in this process behind a bus
+  adapter (:class:`~frac.hil.embedded_ecu.EmbeddedEcu`), calibration = the plant's;
+* ``process`` (default on ``socketcan``): ``frac-ecu`` started by the harness, built-in
+  calibration; a reference ECU in this process mirrors it (exact frame counts, mismatch check);
+* ``external``: an ECU already on the bus (a board on ``can0``); no reference unless asked.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import time
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import can
+import numpy as np
+
+from frac.calibration import Calibration
+from frac.firmware import FirmwareError, make_params
+from frac.hil.bus import BusLog, open_bus
+from frac.hil.ecu_process import EcuProcess, ExternalEcu, find_ecu
+from frac.hil.embedded_ecu import EmbeddedEcu, SilEcu, wall_clock_us
+from frac.hil.errors import EcuError, HilError
+from frac.hil.faults import Fault, FaultInjector
+from frac.hil.frames import StatusRecord
+from frac.hil.latency import RealTimeReport
+from frac.hil.plant_node import TIMINGS, NodeSettings, PlantNode
+from frac.hil.tester import Tester, TesterAction
+from frac.plant import Imperfections
+from frac.road import Road
+from frac.simulate import SimulationResult
+
+CONTROLLER_NAME = "frac-fixed"  # the same law as `frac simulate --controller frac-fixed`: results compare by name
+ECU_KINDS = ("embedded", "process", "external")
+
+
+class HilRunError(HilError):
+    """A run that stopped early; ``partial`` is the :class:`HilResult` of the cycles completed."""
+
+    def __init__(self, message: str, partial: HilResult | None) -> None:
+        super().__init__(message)
+        self.partial = partial
+
+
+@dataclass
+class HilConfig:
+    """Everything a HIL run needs besides the calibration. Times in seconds."""
+
+    road: Road
+    duration_s: float
+    interface: str = "virtual"
+    channel: str = "vcan0"
+    ecu: str | None = None  # embedded | process | external; None: embedded on virtual, process on socketcan
+    ecu_path: Path | None = None  # frac-ecu binary (process); None: FRAC_ECU or build/host, built on demand
+    reference: bool | None = None  # reference ECU in this process; None: on for process, off for external
+    timing: str = "lockstep"
+    time_scale: float = 1.0
+    response_timeout_s: float = 2.0
+    actuator_timeout_cycles: int = 3
+    faults: Sequence[Fault] = ()
+    tester: Sequence[TesterAction] = ()
+    imperfections: Imperfections | None = None
+    log_path: Path | None = None  # bus log without suffix (the format adds it); None: no log
+    log_format: str = "log"
+    ecu_ready_timeout_s: float = 10.0
+    progress: Callable[[float], None] | None = None
+
+    def resolved_ecu(self) -> str:
+        kind = self.ecu or ("embedded" if self.interface == "virtual" else "process")
+        if kind not in ECU_KINDS:
+            raise HilError(f"unknown ECU kind {kind!r}; choose one of {', '.join(ECU_KINDS)}")
+        if kind == "process" and self.interface != "socketcan":
+            raise HilError("frac-ecu is a SocketCAN process: --ecu needs --interface socketcan (the virtual bus runs "
+                           "the ECU in-process)")  # fmt: skip
+        if kind == "embedded" and self.interface != "virtual":
+            raise HilError("the embedded ECU lives on the python-can virtual bus; on socketcan the harness starts "
+                           "frac-ecu or uses --external-ecu")  # fmt: skip
+        return kind
+
+    def check(self) -> None:
+        if self.timing not in TIMINGS:
+            raise HilError(f"unknown timing {self.timing!r}; choose one of {', '.join(TIMINGS)}")
+        if not np.isfinite(self.duration_s) or self.duration_s <= 0:
+            raise HilError(f"duration must be > 0 s, got {self.duration_s}")
+        if not np.isfinite(self.time_scale) or self.time_scale <= 0:
+            raise HilError(f"time scale must be > 0, got {self.time_scale}")
+        if not np.isfinite(self.response_timeout_s) or self.response_timeout_s <= 0:
+            raise HilError(f"response timeout must be > 0 s, got {self.response_timeout_s}")
+        if self.actuator_timeout_cycles < 1:
+            raise HilError(f"actuator timeout must be >= 1 cycle, got {self.actuator_timeout_cycles}")
+        if any(f.kind == "ecu_kill" for f in self.faults) and self.resolved_ecu() == "external":
+            raise HilError("fault ecu_kill needs an ECU the harness runs (not --external-ecu)")
+        self.resolved_ecu()
+
+
+@dataclass
+class HilResult:
+    """A HIL run: the plant's time series (same signals as ``frac simulate``) plus what the bus told."""
+
+    simulation: SimulationResult
+    forces_raw: np.ndarray  # (K, 4) int32: the ActuatorCmd newtons applied in each cycle
+    commands_per_cycle: np.ndarray  # (K,) int16: valid ActuatorCmd frames received in each cycle
+    status: list[StatusRecord]
+    status_cycle: list[int]  # cycle in which each status record arrived
+    ecu_counters: dict[str, int]
+    reference_counters: dict[str, int]
+    harness: dict[str, int]
+    faults: list[dict[str, object]]
+    realtime: RealTimeReport | None
+    settings: dict[str, Any]
+    completed_cycles: int
+    first_mismatch: str = ""
+    error: str | None = None
+    bus_log: Path | None = None
+    timings_s: dict[str, float] = field(default_factory=dict)
+
+    def summary(self) -> dict[str, Any]:
+        """Everything but the time series, JSON-ready (written as hil.json)."""
+        return {
+            "settings": self.settings,
+            "completed_cycles": self.completed_cycles,
+            "error": self.error,
+            "bus_log": str(self.bus_log) if self.bus_log else None,
+            "harness": self.harness,
+            "ecu_counters": self.ecu_counters,
+            "reference_counters": self.reference_counters,
+            "first_reference_mismatch": self.first_mismatch or None,
+            "faults": self.faults,
+            "status_frames": len(self.status),
+            "realtime": self.realtime.as_dict() if self.realtime else None,
+            "timings_s": self.timings_s,
+        }
+
+
+def _ecu_endpoint(
+    cfg: HilConfig, cal: Calibration, kind: str, bus: can.BusABC, clock: Callable[[], int]
+) -> tuple[Any, SilEcu | None]:
+    """The ECU node and the reference ECU (or None)."""
+    if kind == "embedded":
+        try:
+            params = make_params(cal)
+        except (FirmwareError, ValueError) as exc:
+            raise EcuError(f"cannot build the law parameters of the calibration: {exc}") from None
+        return EmbeddedEcu(bus, SilEcu(params), clock), None
+    want_reference = cfg.reference if cfg.reference is not None else kind == "process"
+    reference = SilEcu(None) if want_reference else None  # frac-ecu's calibration: frac_default_params
+    if kind == "process":
+        proc = EcuProcess(find_ecu(cfg.ecu_path), cfg.channel, ready_timeout_s=cfg.ecu_ready_timeout_s)
+        return proc, reference
+    return ExternalEcu(), reference
+
+
+def run_hil(cal: Calibration, cfg: HilConfig) -> HilResult:
+    """Run one HIL scenario; :class:`HilRunError` (with ``partial``) if it cannot finish."""
+    cfg.check()
+    kind = cfg.resolved_ecu()
+    t_start = time.perf_counter()
+    timings: dict[str, float] = {}
+    if kind == "process":
+        find_ecu(cfg.ecu_path)  # a missing binary is reported before the bus is touched
+    bus = open_bus(cfg.interface, cfg.channel)
+    log: BusLog | None = None
+    node: PlantNode | None = None
+    ecu: Any = None
+    ecu_bus: can.BusABC | None = None
+    reference: SilEcu | None = None
+    error: BaseException | None = None
+    ecu_counters: dict[str, int] = {}
+    try:
+        log = BusLog(cfg.log_path, cfg.log_format, cfg.channel) if cfg.log_path is not None else None
+        ecu_bus = open_bus("virtual", cfg.channel) if kind == "embedded" else None
+        ecu, reference = _ecu_endpoint(cfg, cal, kind, ecu_bus if ecu_bus is not None else bus, lambda: 0)
+        period = cal.timing.control_period_s
+        n_cycles = round(cfg.duration_s / period)
+        node = PlantNode(
+            cal, cfg.road, cfg.duration_s, bus, ecu,
+            imperfections=cfg.imperfections, log=log,
+            injector=FaultInjector(cfg.faults, period, n_cycles),
+            tester=Tester(cfg.tester, period), reference=reference,
+            settings=NodeSettings(cfg.timing, cfg.response_timeout_s, cfg.time_scale, cfg.actuator_timeout_cycles),
+            channel=cfg.channel, progress=cfg.progress,
+        )  # fmt: skip
+        if isinstance(ecu, EmbeddedEcu):
+            ecu.clock_us = node.sim_clock_us  # simulated time drives the in-process ECU's clock
+        if isinstance(ecu, EcuProcess):
+            t0 = time.perf_counter()
+            ecu.start()
+            timings["ecu_start_s"] = time.perf_counter() - t0
+        elif isinstance(ecu, EmbeddedEcu) and cfg.timing == "realtime":
+            try:
+                params = make_params(cal)
+            except (FirmwareError, ValueError) as exc:
+                raise EcuError(f"cannot build the law parameters of the calibration: {exc}") from None
+            reference = node.reference = SilEcu(params)  # the threaded ECU answers asynchronously
+            ecu.clock_us = wall_clock_us()
+            ecu.start_thread()
+        t0 = time.perf_counter()
+        try:
+            node.run()
+        finally:
+            timings["run_s"] = time.perf_counter() - t0
+    except BaseException as exc:
+        error = exc
+    finally:
+        if node is not None and not getattr(ecu, "synchronous", True):
+            with contextlib.suppress(HilError):  # the rest of the traffic, for the log
+                node._take(node._drain(), node.completed, wall=cfg.timing == "realtime")
+        if ecu is not None:
+            try:
+                ecu_counters = ecu.close()
+            except (HilError, OSError):
+                ecu_counters = {}
+        if log is not None:
+            log.close()
+        bus.shutdown()
+        if ecu_bus is not None:
+            ecu_bus.shutdown()
+    timings["total_s"] = time.perf_counter() - t_start
+    result = _result(cal, cfg, kind, node, ecu_counters, reference, log, timings, error) if node is not None else None
+    if error is not None:
+        if isinstance(error, HilError):
+            raise HilRunError(str(error), result) from None
+        if isinstance(error, KeyboardInterrupt):
+            raise HilRunError("interrupted", result) from error
+        raise error
+    assert result is not None
+    return result
+
+
+def _error_text(error: BaseException | None) -> str | None:
+    if error is None:
+        return None
+    if isinstance(error, KeyboardInterrupt):
+        return "interrupted"
+    return str(error) or type(error).__name__
+
+
+def _result(
+    cal: Calibration,
+    cfg: HilConfig,
+    kind: str,
+    node: PlantNode,
+    ecu_counters: dict[str, int],
+    reference: SilEcu | None,
+    log: BusLog | None,
+    timings: dict[str, float],
+    error: BaseException | None,
+) -> HilResult:
+    k = node.completed
+    period = cal.timing.control_period_s
+    settings: dict[str, Any] = {
+        "duration_s": k * period,
+        "requested_duration_s": cfg.duration_s,
+        "control_period_s": period,
+        "n_cars": 1,
+        "interface": cfg.interface,
+        "channel": cfg.channel,
+        "ecu": kind,
+        "reference_ecu": reference is not None,
+        "timing": cfg.timing,
+        "time_scale": cfg.time_scale,
+        "response_timeout_s": cfg.response_timeout_s,
+        "actuator_timeout_cycles": cfg.actuator_timeout_cycles,
+        "tester": [a.describe() for a in cfg.tester],
+        "faults": [f.describe() for f in cfg.faults],
+    }
+    sim = SimulationResult(
+        controller=CONTROLLER_NAME,
+        road=cfg.road.name,
+        t_s=np.arange(k) * period,
+        signals=node.signals(),
+        static_tyre_load_n=np.tile(np.array(cal.vehicle.static_tyre_load_n()), (1, 1)),
+        settings=settings,
+    )
+    harness = node.counters.as_dict()
+    harness["flood_frames"] = node.injector.flood_frames
+    if log is not None:
+        harness["logged_frames"] = log.frames
+    return HilResult(
+        simulation=sim,
+        forces_raw=node.forces_raw[:k].copy(),
+        commands_per_cycle=node.commands[:k].copy(),
+        status=list(node.status.records),
+        status_cycle=list(node.status_cycle),
+        ecu_counters=ecu_counters,
+        reference_counters=reference.counters() if reference is not None else {},
+        harness=harness,
+        faults=node.injector.summary(),
+        realtime=node.realtime if cfg.timing == "realtime" else None,
+        settings=settings,
+        completed_cycles=k,
+        first_mismatch=node.first_mismatch,
+        error=_error_text(error),
+        bus_log=log.path if log is not None else None,
+        timings_s=timings,
+    )

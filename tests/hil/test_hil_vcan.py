@@ -1,0 +1,146 @@
+"""HIL over a real SocketCAN vcan0: ``frac-ecu`` (the ECU application as a Linux process) against the plant.
+
+Run through the runner, which provides vcan0 (here or in a VM); one pytest session for all of it:
+
+    tests/hil/run-vcan.sh --fd -- python -m pytest -q tests/hil          (tests/hil/run-hil-tests.sh does this)
+
+:class:`TestVcanBus` runs every case of tests/python/test_hil_cases.py (bit-identity with SIL, the
+ECU's reactions to faults) on vcan0. The other tests check what only a real bus has: the virtual
+and the SocketCAN runs give the same frames and the same bus log, the CLI's error exits, and the
+real-time figures (recorded in the session marker, asserted only as bookkeeping: inside a VM nothing
+is real time).
+"""
+
+from __future__ import annotations
+
+import os
+import subprocess
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import pytest
+from test_hil_cases import FAULT_END_S, FAULT_START_S, ROAD, ROAD_OPTIONS, HilBusCases, cycle
+
+from frac import cli
+from frac.calibration import Calibration
+from frac.hil import HilConfig, parse_fault, parse_tester_action, run_hil
+from frac.road import make_road
+
+pytestmark = [pytest.mark.vcan, pytest.mark.firmware]
+CHANNEL = os.environ.get("FRAC_VCAN_CHANNEL", "vcan0")
+MIXED_FAULTS = (
+    f"drop:corner=FL,t={FAULT_START_S}-{FAULT_END_S}",
+    f"bad_crc:corner=RR,cycles={cycle(0.3)}-{cycle(0.3) + 13},every=2",
+    f"delay:corner=FR,cycles={cycle(0.8)}-{cycle(0.85)}",
+)
+MIXED_TESTER = ("0.2:mode=fixed", "0.25:mode=fuzzy,reset")
+
+
+class TestVcanBus(HilBusCases):
+    """The shared cases on vcan0 against the harness-started frac-ecu (with its in-process reference)."""
+
+    interface = "socketcan"
+
+    def config(self, cal: Calibration, **kwargs: Any) -> HilConfig:
+        cfg = super().config(cal, **kwargs)
+        cfg.channel = CHANNEL
+        return cfg
+
+
+def _scenario(cal: Calibration, interface: str, log: Path | None = None) -> HilConfig:
+    return HilConfig(road=make_road(ROAD, cal.vehicle, **ROAD_OPTIONS), duration_s=1.0, interface=interface,
+                     channel=CHANNEL, faults=[parse_fault(f) for f in MIXED_FAULTS],
+                     tester=[parse_tester_action(t) for t in MIXED_TESTER], log_path=log)  # fmt: skip
+
+
+def test_virtual_and_vcan_give_the_same_frames_and_the_same_log(
+    calibration: Calibration, results: Path, figures: dict[str, Any]
+) -> None:
+    logs = results / "logs"
+    logs.mkdir(exist_ok=True)
+    v = run_hil(calibration, _scenario(calibration, "virtual", logs / "virtual"))
+    s = run_hil(calibration, _scenario(calibration, "socketcan", logs / "socketcan"))
+    assert s.settings["ecu"] == "process" and v.settings["ecu"] == "embedded"
+    assert np.array_equal(v.forces_raw, s.forces_raw), "ActuatorCmd forces differ between the buses"
+    assert np.array_equal(v.commands_per_cycle, s.commands_per_cycle)
+    assert v.status == s.status and len(s.status) >= 90
+    assert s.harness["reference_mismatches"] == 0 and s.first_mismatch == ""
+    # frac-ecu's own counters (printed at SIGTERM) = the embedded ECU's = the reference's
+    app_keys = [k for k in v.ecu_counters if k not in ("tx_overflow", "restarts")]
+    assert {k: s.ecu_counters[k] for k in app_keys} == {k: v.ecu_counters[k] for k in app_keys}
+    assert {k: s.reference_counters[k] for k in app_keys} == {k: v.ecu_counters[k] for k in app_keys}
+    assert v.ecu_counters["corner_faults"] == 2 and v.ecu_counters["mode_changes"] == 2
+    # lockstep logs carry simulated time: the two buses give byte-identical candump logs
+    text_v = (logs / "virtual.log").read_text()
+    assert text_v == (logs / "socketcan.log").read_text()
+    assert len(text_v.splitlines()) == s.harness["logged_frames"] > 5000
+    figures["virtual_vs_vcan"] = {"cycles": s.completed_cycles, "status_frames": len(s.status),
+                                  "vcan_run_s": s.timings_s.get("run_s"), "virtual_run_s": v.timings_s.get("run_s"),
+                                  "ecu_start_s": s.timings_s.get("ecu_start_s")}  # fmt: skip
+
+
+def test_cli_on_vcan_writes_results_and_a_log_can_utils_read(results: Path) -> None:
+    out = results / "cli-run"
+    rc = cli.main(["hil", "--interface", "socketcan", "--channel", CHANNEL, "--duration", "0.3", "--out", str(out),
+                   "--no-plots", "--quiet", "--tester", "0.1:mode=passive"])  # fmt: skip
+    assert rc == 0
+    for name in ("metrics.json", "hil.json", "timeseries_frac-fixed.npz", "bus.log"):
+        assert (out / name).is_file(), name
+    asc = subprocess.run(["log2asc", "-I", str(out / "bus.log"), CHANNEL], capture_output=True, text=True, check=True)
+    frames = [ln for ln in asc.stdout.splitlines() if " CANFD " in ln]
+    assert len(frames) == 300 * 5 + 30 * 3 + 1, "4 sensor + 1 command per cycle, 3 status per 10, 1 TesterCmd"
+
+
+def _cli_error(args: list[str], capsys: pytest.CaptureFixture[str]) -> str:
+    rc = cli.main(["hil", "--quiet", "--no-plots", *args])
+    err = capsys.readouterr().err.strip().splitlines()
+    assert rc == 2
+    return err[-1]
+
+
+def test_missing_interface_is_one_line_and_exit_2(results: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    line = _cli_error(["--interface", "socketcan", "--channel", "vcan9", "--out", str(results / "e1")], capsys)
+    assert line.startswith("frac: error: no CAN interface 'vcan9'")
+
+
+def test_ecu_that_never_answers_is_a_timeout_naming_the_cycle(
+    results: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    line = _cli_error(["--interface", "socketcan", "--channel", CHANNEL, "--external-ecu", "--response-timeout", "1",
+                       "--out", str(results / "e2")], capsys)  # fmt: skip
+    assert line.startswith("frac: error: no answer from the ECU for cycle 0 (t = 0.000 s)")
+    assert (results / "e2" / "bus.log").read_text().count(" T\n") == 4, "the cycle's 4 sensor frames are in the log"
+
+
+def test_crashing_ecu_is_reported_and_results_so_far_are_kept(
+    results: Path, tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    from frac.hil.ecu_process import find_ecu
+
+    wrapper = tmp_path / "crashing-ecu"
+    wrapper.write_text(f'#!/bin/sh\n(sleep 3; kill -SEGV $$) &\nexec "{find_ecu()}" "$@"\n')
+    wrapper.chmod(0o755)
+    out = results / "e3"
+    line = _cli_error(["--interface", "socketcan", "--channel", CHANNEL, "--ecu", str(wrapper), "--duration", "60",
+                       "--out", str(out)], capsys)  # fmt: skip
+    assert line.startswith("frac: error: crashing-ecu exited with signal SIGSEGV at cycle ")
+    import json
+
+    doc = json.loads((out / "hil.json").read_text())
+    assert doc["error"] and doc["completed_cycles"] > 0
+    with np.load(out / "timeseries_frac-fixed.npz") as ts:
+        assert len(ts["t_s"]) == doc["completed_cycles"]
+
+
+def test_realtime_on_vcan_reports_latency_jitter_and_misses(calibration: Calibration, figures: dict[str, Any]) -> None:
+    for scale in (0.1, 1.0):
+        cfg = HilConfig(road=make_road(ROAD, calibration.vehicle, **ROAD_OPTIONS), duration_s=0.3,
+                        interface="socketcan", channel=CHANNEL, timing="realtime", time_scale=scale,
+                        response_timeout_s=5.0)  # fmt: skip
+        r = run_hil(calibration, cfg).realtime
+        assert r is not None and r.cycles == 300
+        assert r.latency is not None and r.jitter is not None and r.jitter.n == 300
+        assert r.latency.n == r.cycles - r.missing_commands, "every cycle is answered in time, late or never"
+        assert r.latency.median_ms <= r.latency.p99_ms <= r.latency.max_ms
+        figures[f"realtime_scale_{scale:g}"] = r.as_dict()

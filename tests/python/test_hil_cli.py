@@ -1,0 +1,158 @@
+"""``frac hil`` on the default virtual bus: result files, logs, comparison with SIL, one-line errors."""
+
+from __future__ import annotations
+
+import json
+import shutil
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import can
+import numpy as np
+import pytest
+
+from frac import cli
+from frac.codegen import REPO_ROOT
+from frac.simulate import ALL_SIGNALS
+
+pytestmark = pytest.mark.firmware
+FRAC = [sys.executable, "-m", "frac.cli"]
+
+
+def run_cli(args: list[str], capsys: pytest.CaptureFixture[str]) -> tuple[int, str, str]:
+    rc = cli.main(args)
+    out = capsys.readouterr()
+    return rc, out.out, out.err
+
+
+def test_default_run_writes_the_layout_of_frac_simulate(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    out = tmp_path / "hil"
+    rc, stdout, _ = run_cli(["hil", "--duration", "0.7", "--out", str(out), "--quiet",
+                             "--road-option", "start_m=2"], capsys)  # fmt: skip
+    assert rc == 0 and "700 cycles: 700 ActuatorCmd, 70 status frames" in stdout
+    metrics = json.loads((out / "metrics.json").read_text())
+    assert list(metrics["controllers"]) == ["frac-fixed"] and metrics["settings"]["ecu"] == "embedded"
+    assert metrics["controllers"]["frac-fixed"]["force_peak_n_max"] > 100
+    with np.load(out / "timeseries_frac-fixed.npz") as ts:
+        assert set(ALL_SIGNALS) <= set(ts.files)
+        assert ts["force_commanded_n"].shape == (700, 1, 4) and ts["ecu_corner_fault"].shape == (700, 1, 4)
+        assert np.isnan(ts["ecu_mode"][:9]).all() and np.all(ts["ecu_mode"][9:] == 2)
+    for png in ("body.png", "deflection.png", "force.png", "tyre_load.png", "ecu_status.png"):
+        assert (out / png).stat().st_size > 10_000
+    hil = json.loads((out / "hil.json").read_text())
+    assert hil["harness"]["logged_frames"] == 700 * 5 + 70 * 3 == len((out / "bus.log").read_text().splitlines())
+
+
+def test_frac_compare_sees_no_difference_to_the_sil_run(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    common = ["--duration", "0.6", "--quiet", "--no-plots", "--road-option", "start_m=2"]
+    assert cli.main(["simulate", "--controller", "frac-fixed", "--out", str(tmp_path / "simulate"), *common]) == 0
+    assert cli.main(["hil", "--out", str(tmp_path / "hil"), *common]) == 0
+    capsys.readouterr()
+    rc, stdout, _ = run_cli(["compare", str(tmp_path / "simulate"), str(tmp_path / "hil"), "--tolerance", "0"], capsys)
+    assert rc == 0
+    assert "max |difference| of force_applied_n over 600 samples: 0\n" in stdout
+    assert "largest relative difference of a headline metric: 0 %" in stdout
+
+
+def test_bus_log_is_read_by_cantools_and_can_utils(tmp_path: Path) -> None:
+    out = tmp_path / "hil"
+    assert cli.main(["hil", "--duration", "0.02", "--out", str(out), "--quiet", "--no-plots"]) == 0
+    log = out / "bus.log"
+    first = log.read_text().splitlines()[0]
+    assert first == "(0.000000) vcan0 110##" + first.split("##")[1] and first.endswith(" T")
+    dec = subprocess.run([*FRAC[:1], "-m", "cantools", "decode", str(REPO_ROOT / "dbc/frac.dbc")],
+                         stdin=log.open(), capture_output=True, text=True, check=True)  # fmt: skip
+    assert dec.stdout.count("SensorFL(") == 20 and dec.stdout.count("ActuatorCmd(") == 20
+    assert dec.stdout.count("EcuStatus(") == 2 and "Mode: FRAC_FUZZY" in dec.stdout
+    if shutil.which("log2asc"):
+        asc = subprocess.run(["log2asc", "-I", str(log), "vcan0"], capture_output=True, text=True, check=True)
+        assert sum(" CANFD " in ln for ln in asc.stdout.splitlines()) == 20 * 5 + 2 * 3
+
+
+@pytest.mark.parametrize(("fmt", "reader"), [("asc", can.ASCReader), ("blf", can.BLFReader)])
+def test_asc_and_blf_logs_hold_every_frame(tmp_path: Path, fmt: str, reader: type) -> None:
+    out = tmp_path / fmt
+    assert cli.main(["hil", "--duration", "0.05", "--out", str(out), "--quiet", "--no-plots", "--log-format", fmt]) == 0
+    frames = list(reader(str(out / f"bus.{fmt}")))
+    assert len(frames) == 50 * 5 + 5 * 3
+    assert {m.arbitration_id for m in frames} == {0x100, 0x110, 0x111, 0x112, 0x113, 0x300, 0x301, 0x302}
+
+
+def test_csv_time_series(tmp_path: Path) -> None:
+    out = tmp_path / "csv"
+    assert cli.main(["hil", "--duration", "0.05", "--out", str(out), "--quiet", "--no-plots", "--format", "csv"]) == 0
+    header = (out / "timeseries_frac-fixed.csv").read_text().splitlines()[0].split(",")
+    assert "force_commanded_n_FL" in header and "ecu_rho_hat_RR" in header and len(header) > 60
+
+
+@pytest.mark.parametrize(
+    ("args", "message"),
+    [
+        (["--interface", "socketcan", "--channel", "fracnone9"], "frac: error: "),
+        (["--interface", "socketcan", "--ecu", "/no/ecu"], "frac: error: ECU binary /no/ecu not found"),
+        (["--ecu", "/bin/true"], "frac: error: frac-ecu is a SocketCAN process: --ecu needs --interface socketcan"),
+        (["--external-ecu", "--ecu", "/bin/true"], "frac: error: --ecu PATH starts frac-ecu; --external-ecu uses one"),
+        (["--fault", "drop:corner=FL"], "frac: error: fault 'drop:corner=FL': needs a window"),
+        (["--tester", "1.0:mode=sport"], "frac: error: tester mode 'sport': choose one of passive, fixed, fuzzy"),
+        (["--timing", "realtime", "--time-scale", "0"], "frac: error: time scale must be > 0"),
+        (["--fault", "ecu_kill:t=0.1", "--external-ecu"], "frac: error: fault ecu_kill needs an ECU the harness runs"),
+    ],
+)
+def test_bad_input_is_one_line_and_exit_2(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str], args: list[str], message: str
+) -> None:
+    rc, _, err = run_cli(["hil", "--duration", "0.01", "--quiet", "--out", str(tmp_path), *args], capsys)
+    last = err.strip().splitlines()[-1]
+    assert rc == 2 and last.startswith(message), err
+    assert "Traceback" not in err
+
+
+def test_missing_socketcan_names_the_fix(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    rc, _, err = run_cli(["hil", "--interface", "socketcan", "--channel", "fracnone9", "--external-ecu", "--quiet",
+                          "--out", str(tmp_path)], capsys)  # fmt: skip
+    assert rc == 2
+    assert ("no SocketCAN" in err and "run-vcan.sh" in err) or "no CAN interface 'fracnone9'" in err
+
+
+def test_ecu_that_never_answers_keeps_the_log_and_partial_results(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    rc, _, err = run_cli(["hil", "--external-ecu", "--response-timeout", "0.2", "--quiet", "--out", str(tmp_path)],
+                         capsys)  # fmt: skip
+    assert rc == 2
+    assert err.strip().splitlines()[-1] == ("frac: error: no answer from the ECU for cycle 0 (t = 0.000 s): no "
+                                            "ActuatorCmd within 0.2 s; is an ECU running on vcan0?")  # fmt: skip
+    hil = json.loads((tmp_path / "hil.json").read_text())
+    assert hil["completed_cycles"] == 0 and hil["error"].startswith("no answer from the ECU for cycle 0")
+    assert len((tmp_path / "bus.log").read_text().splitlines()) == 4, "cycle 0's sensor frames were logged"
+
+
+def test_sigterm_keeps_the_cycles_done_and_exits_130(tmp_path: Path) -> None:
+    proc = subprocess.Popen([*FRAC, "hil", "--duration", "60", "--quiet", "--no-plots", "--out", str(tmp_path)],
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)  # fmt: skip
+    deadline = time.monotonic() + 60
+    while not (tmp_path / "bus.log").exists() or (tmp_path / "bus.log").stat().st_size < 100_000:
+        assert time.monotonic() < deadline and proc.poll() is None
+        time.sleep(0.1)
+    proc.send_signal(signal.SIGTERM)
+    _, err = proc.communicate(timeout=60)
+    assert proc.returncode == 130 and err.strip().splitlines()[-1] == "frac: interrupted"
+    hil = json.loads((tmp_path / "hil.json").read_text())
+    k = hil["completed_cycles"]
+    assert 0 < k < 60_000 and hil["error"] == "interrupted"
+    with np.load(tmp_path / "timeseries_frac-fixed.npz") as ts:
+        assert ts["t_s"].shape == (k,)
+    logged = (tmp_path / "bus.log").read_text().splitlines()
+    assert len(logged) >= 5 * k, "the log was flushed"
+
+
+def test_realtime_on_the_virtual_bus_reports_its_figures(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    rc, stdout, _ = run_cli(["hil", "--timing", "realtime", "--time-scale", "0.25", "--duration", "0.2", "--quiet",
+                             "--no-plots", "--out", str(tmp_path)], capsys)  # fmt: skip
+    assert rc == 0 and "ECU response latency: median" in stdout and "deadline misses" in stdout
+    rt = json.loads((tmp_path / "hil.json").read_text())["realtime"]
+    assert rt["cycles"] == 200 and rt["jitter"]["n"] == 200
+    assert rt["latency"]["n"] == rt["cycles"] - rt["missing_commands"]

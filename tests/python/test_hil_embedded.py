@@ -1,0 +1,129 @@
+"""The embedded ECU: frac_sil_app.c's entry points, the bus adapter, and sameness with frac-ecu."""
+
+from __future__ import annotations
+
+import re
+
+import can
+import pytest
+
+from frac.calibration import Calibration
+from frac.codegen import REPO_ROOT
+from frac.firmware import make_params
+from frac.hil.bus import open_bus
+from frac.hil.embedded_ecu import EmbeddedEcu, SilEcu
+from frac.hil.errors import EcuError
+from frac.hil.frames import CORNERS, FrameCodec, SensorValues
+
+pytestmark = pytest.mark.firmware
+CODEC = FrameCodec()
+
+
+def sensor_set(k: int, counter: int, scale: float = 1.0) -> list[can.Message]:
+    """Four in-range sensor frames of a deterministic pseudo-random motion."""
+    out = []
+    for i, c in enumerate(CORNERS):
+        d = scale * (((k * 733 + i * 2111) % 12000) - 6000) * 5e-6
+        r = scale * (((k * 1237 + i * 977) % 16000) - 8000) * 1e-4
+        v = scale * (((k * 389 + i * 3331) % 10000) - 5000) * 1e-4
+        out.append(CODEC.sensor(c, SensorValues(d, r, v), counter))
+    return out
+
+
+def test_counter_names_are_the_ones_frac_ecu_prints() -> None:
+    src = (REPO_ROOT / "firmware/ports/linux/frac_ecu_main.c").read_text()
+    printed = re.findall(r"APP_COUNTER\((\w+)\);", src)
+    assert len(printed) == 26 and SilEcu().counter_names == tuple(printed)
+
+
+def test_one_command_per_complete_set_and_status_every_tenth_step() -> None:
+    ecu = SilEcu()
+    sent: list[list[int]] = []
+    for k in range(30):
+        for i, msg in enumerate(sensor_set(k, k % 16)):
+            ecu.on_frame(msg, k * 1000 + i)
+            out = ecu.pop_tx()
+            if i < 3:
+                assert out == [], "no step before the 4th frame of a set"
+        sent.append([m.arbitration_id for m in out])
+    assert all(ids == ([0x100, 0x300, 0x301, 0x302] if (k + 1) % 10 == 0 else [0x100]) for k, ids in enumerate(sent))
+    c = ecu.counters()
+    got = (c["rx_frames"], c["rx_accepted"], c["tx_frames"], c["cycle_counter"], c["tx_overflow"])
+    assert got == (120, 120, 30 + 3 * 3, 30, 0)
+    assert ecu.corner_states() == ("OK",) * 4 and ecu.mode == 2
+
+
+def test_restart_is_a_power_cycle() -> None:
+    ecu = SilEcu()
+    for msg in sensor_set(0, 0):
+        ecu.on_frame(msg, 0)
+    ecu.pop_tx()
+    ecu.restart()
+    c = ecu.counters()
+    assert c["rx_frames"] == 0 and c["cycle_counter"] == 0 and c["restarts"] == 1
+    assert ecu.corner_states() == ("INIT",) * 4 and ecu.pop_tx() == []
+
+
+def test_runtime_params_equal_the_generated_calibration(calibration: Calibration) -> None:
+    """frac-ecu runs frac_default_params; the embedded ECU the calibration built at run time: same bytes."""
+    built, generated = SilEcu(make_params(calibration)), SilEcu(None)
+    frames_a, frames_b = [], []
+    for k in range(400):
+        for msg in sensor_set(k, k % 16, scale=0.5):
+            built.on_frame(msg, k)
+            generated.on_frame(msg, k)
+        frames_a += [bytes(m.data) for m in built.pop_tx()]
+        frames_b += [bytes(m.data) for m in generated.pop_tx()]
+    assert len(frames_a) == 400 + 3 * 40 and frames_a == frames_b
+    forces = [int.from_bytes(f[1:], "little") >> 4 for f in frames_a]
+    assert len(set(forces)) > 100, "the law produced varying forces"
+
+
+def test_unknown_trigger_is_refused() -> None:
+    with pytest.raises(EcuError, match="unknown ECU trigger"):
+        SilEcu(trigger="sometimes")
+
+
+def test_timer_trigger_steps_on_tick() -> None:
+    ecu = SilEcu(trigger="timer")
+    for msg in sensor_set(0, 0):
+        ecu.on_frame(msg, 0)
+    assert ecu.pop_tx() == []
+    assert ecu.tick(500) and [m.arbitration_id for m in ecu.pop_tx()] == [0x100]
+
+
+def test_bus_adapter_serves_the_virtual_bus_filters_like_frac_ecu_and_can_be_killed() -> None:
+    plant_bus = open_bus("virtual", "test-adapter")
+    ecu_bus = open_bus("virtual", "test-adapter")
+    try:
+        node = EmbeddedEcu(ecu_bus, SilEcu(), lambda: 0)
+        plant_bus.send(can.Message(arbitration_id=0x400, data=b"\x00" * 8, is_fd=True, is_extended_id=False))
+        plant_bus.send(can.Message(arbitration_id=0x110, data=b"\x00" * 8, is_fd=True, is_extended_id=True))
+        for msg in sensor_set(0, 0):
+            plant_bus.send(msg)
+        node.service()
+        answer = plant_bus.recv(0.0)
+        assert answer is not None and answer.arbitration_id == 0x100 and answer.is_fd and answer.bitrate_switch
+        assert plant_bus.recv(0.0) is None
+        assert node.frames_filtered == 2 and node.ecu.counters()["unknown_id"] == 0
+        node.kill()
+        for msg in sensor_set(1, 1):
+            plant_bus.send(msg)
+        node.service()
+        assert plant_bus.recv(0.0) is None, "a killed ECU sends nothing"
+        node.restart()
+        for msg in sensor_set(2, 2):
+            plant_bus.send(msg)
+        node.service()
+        assert plant_bus.recv(0.0) is not None and node.ecu.cycle_counter == 1
+        node.start_thread(poll_s=0.005)
+        for msg in sensor_set(3, 3):
+            plant_bus.send(msg)
+        threaded = plant_bus.recv(2.0)
+        assert threaded is not None and threaded.arbitration_id == 0x100
+        counters = node.close()
+        assert counters["cycle_counter"] == 2 and node.synchronous, "close() stops the thread"
+    finally:
+        plant_bus.shutdown()
+        ecu_bus.shutdown()
+
