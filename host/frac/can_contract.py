@@ -94,9 +94,22 @@ def _load_cached(path: str) -> Database:
     return db
 
 
+_DEFAULT_DB: dict[tuple[str | None, str], Database] = {}
+
+
 def load_database(dbc_path: str | Path | None = None) -> Database:
-    """The contract DBC loaded by cantools in strict mode (cached per resolved path)."""
-    path = Path(dbc_path) if dbc_path is not None else default_dbc_path()
+    """The contract DBC loaded by cantools in strict mode (cached per resolved path).
+
+    Without a path the default DBC is located once per (FRAC_DBC, working directory): the
+    encode/decode helpers call this every frame, and the file-system search is far slower than
+    the frame itself (4x on the HIL cycle here, much more on a VM's shared file system).
+    """
+    if dbc_path is None:
+        key = (os.environ.get(DBC_ENV_VAR), os.getcwd())
+        if key not in _DEFAULT_DB:
+            _DEFAULT_DB[key] = load_database(default_dbc_path())
+        return _DEFAULT_DB[key]
+    path = Path(dbc_path)
     if not path.is_file():
         raise CanContractError(f"DBC file {path} does not exist")
     return _load_cached(str(path.resolve()))
