@@ -366,6 +366,19 @@ def write(files: dict[Path, str]) -> list[Path]:
     return written
 
 
+def check_or_write(files: dict[Path, str], *, check: bool) -> int:
+    """The tail of every generator's main: ``--check`` reports stale files (exit 1), else write them."""
+    if check:
+        bad = stale(files)
+        if bad:
+            print(f"stale generated file(s): {', '.join(bad)}; run python -m frac.codegen", file=sys.stderr)
+            return 1
+        return 0
+    for path in write(files):
+        print(f"wrote {path.relative_to(REPO_ROOT)}")
+    return 0
+
+
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--check", action="store_true", help="fail if the committed files are out of date")
@@ -375,15 +388,7 @@ def main(argv: list[str] | None = None) -> int:
     except FirmwareParamError as exc:
         print(f"{GENERATOR}: {exc}", file=sys.stderr)
         return 1
-    if args.check:
-        bad = stale(files)
-        if bad:
-            print(f"stale generated file(s): {', '.join(bad)}; run python -m frac.codegen", file=sys.stderr)
-            return 1
-        return 0
-    for path in write(files):
-        print(f"wrote {path.relative_to(REPO_ROOT)}")
-    return 0
+    return check_or_write(files, check=args.check)
 
 
 if __name__ == "__main__":

@@ -24,7 +24,7 @@ import numpy as np
 
 from frac.calibration import Calibration, load_calibration
 from frac.codegen import REPO_ROOT
-from frac.codegen.calibration_header import F, FirmwareParamError, first_line, qname, stale, to_fixed, write
+from frac.codegen.calibration_header import F, FirmwareParamError, check_or_write, first_line, qname, to_fixed
 from frac.fam import ScheduleFam
 
 GENERATOR = "python -m frac.codegen.fam_tables"
@@ -161,15 +161,7 @@ def main(argv: list[str] | None = None) -> int:
     except FirmwareParamError as exc:
         print(f"{GENERATOR}: {exc}", file=sys.stderr)
         return 1
-    if args.check:
-        bad = stale(files)
-        if bad:
-            print(f"stale generated file(s): {', '.join(bad)}; run python -m frac.codegen", file=sys.stderr)
-            return 1
-        return 0
-    for path in write(files):
-        print(f"wrote {path.relative_to(REPO_ROOT)}")
-    return 0
+    return check_or_write(files, check=args.check)
 
 
 if __name__ == "__main__":

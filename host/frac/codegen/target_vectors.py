@@ -38,7 +38,6 @@ Usage::
 from __future__ import annotations
 
 import argparse
-import sys
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -47,7 +46,7 @@ import numpy as np
 
 from frac.calibration import Calibration, load_calibration
 from frac.codegen import REPO_ROOT
-from frac.codegen.calibration_header import first_line, stale, write
+from frac.codegen.calibration_header import check_or_write, first_line
 
 GENERATOR = "python -m frac.codegen.target_vectors"
 OUT_DIR = REPO_ROOT / "firmware" / "ports" / "cortex-m" / "suites"
@@ -396,15 +395,7 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--check", action="store_true", help="fail if the committed files are out of date")
     args = parser.parse_args(argv)
     files = outputs()
-    if args.check:
-        bad = stale(files)
-        if bad:
-            print(f"stale generated file(s): {', '.join(bad)}; run python -m frac.codegen", file=sys.stderr)
-            return 1
-        return 0
-    for path in write(files):
-        print(f"wrote {path.relative_to(REPO_ROOT)}")
-    return 0
+    return check_or_write(files, check=args.check)
 
 
 if __name__ == "__main__":
