@@ -229,21 +229,35 @@ def _newest_source_mtime() -> float:
     return newest
 
 
-def build_library(build_dir: Path = DEFAULT_BUILD_DIR) -> Path:
-    """Configure and build the ``frac_sil`` target with CMake into ``build_dir``; return the library path."""
+def cmake_build_target(
+    build_dir: Path, target: str, configure_args: list[str], error: type[Exception], hint: str
+) -> None:
+    """Configure the repository with CMake into ``build_dir`` and build ``target``.
+
+    Failures raise ``error`` with one line: the first compiler/CMake line mentioning an error.
+    ``hint`` tells the user what to do instead when cmake itself is missing.
+    """
     cmake = shutil.which("cmake")
     if cmake is None:
-        raise FirmwareError(f"cmake not found: install it, or set {LIBRARY_ENV_VAR} to a built {LIBRARY_NAME}")
+        raise error(f"cmake not found: install it, or {hint}")
     steps = [
-        [cmake, "-S", str(REPO_ROOT), "-B", str(build_dir), "-DFRAC_BUILD_TESTS=OFF", "-DCMAKE_BUILD_TYPE=Release"],
-        [cmake, "--build", str(build_dir), "--target", "frac_sil", "-j2"],
+        [cmake, "-S", str(REPO_ROOT), "-B", str(build_dir), *configure_args],
+        [cmake, "--build", str(build_dir), "--target", target, "-j2"],
     ]
     for cmd in steps:
         result = subprocess.run(cmd, capture_output=True, text=True, check=False)
         if result.returncode != 0:
             lines = [ln.strip() for ln in (result.stderr + result.stdout).splitlines() if ln.strip()]
             errors = [ln for ln in lines if "error" in ln.lower()] or lines or ["no output"]
-            raise FirmwareError(f"building {LIBRARY_NAME} failed ({' '.join(cmd[1:3])}): {errors[0]}")
+            raise error(f"building {target} failed ({' '.join(cmd[1:3])}): {errors[0]}")
+
+
+def build_library(build_dir: Path = DEFAULT_BUILD_DIR) -> Path:
+    """Configure and build the ``frac_sil`` target with CMake into ``build_dir``; return the library path."""
+    cmake_build_target(
+        build_dir, "frac_sil", ["-DFRAC_BUILD_TESTS=OFF", "-DCMAKE_BUILD_TYPE=Release"], FirmwareError,
+        f"set {LIBRARY_ENV_VAR} to a built {LIBRARY_NAME}",
+    )  # fmt: skip
     path = build_dir / LIBRARY_NAME
     if not path.is_file():
         raise FirmwareError(f"cmake built target frac_sil but {path} does not exist")

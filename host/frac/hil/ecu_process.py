@@ -16,7 +16,6 @@ from __future__ import annotations
 import collections
 import os
 import re
-import shutil
 import signal
 import subprocess
 import threading
@@ -25,6 +24,7 @@ from pathlib import Path
 from typing import IO
 
 from frac.codegen import REPO_ROOT
+from frac.firmware import cmake_build_target
 from frac.hil.errors import EcuError
 
 ECU_ENV_VAR = "FRAC_ECU"
@@ -46,19 +46,8 @@ def _newest_source_mtime() -> float:
 
 def build_ecu(build_dir: Path = DEFAULT_BUILD_DIR) -> Path:
     """Configure (if needed) and build the ``frac-ecu`` target into ``build_dir``; return the binary."""
-    cmake = shutil.which("cmake")
-    if cmake is None:
-        raise EcuError(f"cmake not found: install it, or pass --ecu PATH / set {ECU_ENV_VAR} to a built frac-ecu")
-    steps = [  # configure every time: an old build tree may predate the frac-ecu target
-        [cmake, "-S", str(REPO_ROOT), "-B", str(build_dir)],
-        [cmake, "--build", str(build_dir), "--target", "frac-ecu", "-j2"],
-    ]
-    for cmd in steps:
-        result = subprocess.run(cmd, capture_output=True, text=True, check=False)
-        if result.returncode != 0:
-            lines = [ln.strip() for ln in (result.stderr + result.stdout).splitlines() if ln.strip()]
-            errors = [ln for ln in lines if "error" in ln.lower()] or lines or ["no output"]
-            raise EcuError(f"building frac-ecu failed ({' '.join(cmd[1:3])}): {errors[0]}")
+    # configure every time: an old build tree may predate the frac-ecu target
+    cmake_build_target(build_dir, "frac-ecu", [], EcuError, f"pass --ecu PATH / set {ECU_ENV_VAR} to a built frac-ecu")
     path = build_dir / ECU_IN_BUILD
     if not path.is_file():
         raise EcuError(f"cmake built target frac-ecu but {path} does not exist")
@@ -140,8 +129,10 @@ class EcuProcess:
             if time.monotonic() > deadline:
                 self._terminate(signal.SIGKILL)
                 last = self.last_error_line() or "none"
-                raise EcuError(f"{self.binary.name} did not report ready on {self.channel} within "
-                               f"{self.ready_timeout_s:g} s (last output: {last})")
+                raise EcuError(
+                    f"{self.binary.name} did not report ready on {self.channel} within "
+                    f"{self.ready_timeout_s:g} s (last output: {last})"
+                )
         self.killed = False
 
     def _read(self, stream: IO[str], is_stderr: bool) -> None:
