@@ -354,6 +354,22 @@ def _car_derivative(s: np.ndarray, z: np.ndarray, u: np.ndarray, car: np.ndarray
     out[9] = roll_moment / car[_I_ROLL]
 
 
+@njit(cache=True, error_model="numpy", inline="always")
+def _row_derivative(
+    state: np.ndarray, z: np.ndarray, u_cmd: np.ndarray, params: PlantArrays, n: int,
+    car: np.ndarray, s: np.ndarray, zr: np.ndarray, u: np.ndarray, out: np.ndarray,
+) -> None:  # fmt: skip
+    """Car ``n``: load its parameters into ``car``, state into ``s``, road into ``zr``, the applied
+    (clamped) force into ``u``, and its derivative into ``out`` (scratch arrays owned by the caller)."""
+    _load_car(params, n, car)
+    _clamp_row(u_cmd, n, car[_LIMIT], u)
+    for i in range(4):
+        zr[i] = z[n, i]
+    for j in range(14):
+        s[j] = state[n, j]
+    _car_derivative(s, zr, u, car, out)
+
+
 @njit(cache=True, error_model="numpy")
 def state_derivative_into(state: np.ndarray, z: np.ndarray, u_cmd: np.ndarray, params: PlantArrays,
                           out: np.ndarray) -> None:  # fmt: skip
@@ -364,13 +380,7 @@ def state_derivative_into(state: np.ndarray, z: np.ndarray, u_cmd: np.ndarray, p
     u = np.empty(4)
     d = np.empty(14)
     for n in range(state.shape[0]):
-        _load_car(params, n, car)
-        _clamp_row(u_cmd, n, car[_LIMIT], u)
-        for i in range(4):
-            zr[i] = z[n, i]
-        for j in range(14):
-            s[j] = state[n, j]
-        _car_derivative(s, zr, u, car, d)
+        _row_derivative(state, z, u_cmd, params, n, car, s, zr, u, d)
         for j in range(14):
             out[n, j] = d[j]
 
@@ -524,13 +534,7 @@ def record_outputs(state: np.ndarray, z: np.ndarray, u_cmd: np.ndarray, params: 
     u = np.empty(4)
     deriv = np.empty(14)
     for n in range(state.shape[0]):
-        _load_car(params, n, car)
-        _clamp_row(u_cmd, n, car[_LIMIT], u)
-        for i in range(4):
-            zr[i] = z[n, i]
-        for j in range(14):
-            s[j] = state[n, j]
-        _car_derivative(s, zr, u, car, deriv)
+        _row_derivative(state, z, u_cmd, params, n, car, s, zr, u, deriv)
         sin_th, cos_th = math.sin(s[1]), math.cos(s[1])
         sin_al, cos_al = math.sin(s[2]), math.cos(s[2])
         for i in range(4):
