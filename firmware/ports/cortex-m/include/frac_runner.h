@@ -64,6 +64,9 @@ uint32_t frac_report_stack(const char *label, frac_cost_fn fn, void *ctx);
 
 /* Checks: a failed check prints an E line and marks the current case failed. */
 void frac_check_fail(int line, const char *msg);
+
+/* Sort v[0..n) ascending in place (Shell sort, no allocation): median/percentiles of cost samples. */
+void frac_sort_u16(uint16_t *v, uint32_t n);
 #define FRAC_CHECK(cond) \
     do { if (!(cond)) { frac_check_fail(__LINE__, #cond); } } while (0)
 #define FRAC_CHECK_EQ(a, b) \

@@ -241,3 +241,19 @@ int main(int argc, char **argv)
     frac_out_eol();
     frac_cm_port_exit((failed == 0u && cal_ok) ? 0 : 1);
 }
+
+void frac_sort_u16(uint16_t *v, uint32_t n)
+{
+    static const uint32_t gaps[] = { 701u, 301u, 132u, 57u, 23u, 10u, 4u, 1u };
+    uint32_t g, i, j;
+    for (g = 0u; g < sizeof gaps / sizeof gaps[0]; ++g) {
+        const uint32_t gap = gaps[g];
+        for (i = gap; i < n; ++i) {
+            const uint16_t t = v[i];
+            for (j = i; j >= gap && v[j - gap] > t; j -= gap) {
+                v[j] = v[j - gap];
+            }
+            v[j] = t;
+        }
+    }
+}

@@ -127,22 +127,6 @@ static void run_last_frame(void *p)
     frac_app_on_frame(c->app, &c->frames[FRAC_APP_CORNERS - 1u], c->now_us);
 }
 
-static void shell_sort_u16(uint16_t *v, uint32_t n)
-{
-    static const uint32_t gaps[] = { 701u, 301u, 132u, 57u, 23u, 10u, 4u, 1u };
-    uint32_t g, i, j;
-    for (g = 0u; g < sizeof gaps / sizeof gaps[0]; ++g) {
-        const uint32_t gap = gaps[g];
-        for (i = gap; i < n; ++i) {
-            const uint16_t t = v[i];
-            for (j = i; j >= gap && v[j - gap] > t; j -= gap) {
-                v[j] = v[j - gap];
-            }
-            v[j] = t;
-        }
-    }
-}
-
 static void out_cost(const char *case_name, const char *stat, uint64_t per_call, uint64_t total, uint64_t reps)
 {
     frac_out_str("C app_cycle.");
@@ -237,7 +221,7 @@ static void run_app_case(const char *case_name, uint32_t first, uint32_t rows)
                 s_cost[n++] = s_cost[k];
             }
         }
-        shell_sort_u16(s_cost, n);
+        frac_sort_u16(s_cost, n);
         out_cost(case_name, "min", s_cost[0], s_cost[0], 1u);
         out_cost(case_name, "median", s_cost[n / 2u], s_cost[n / 2u], 1u);
         out_cost(case_name, "max", s_cost[n - 1u], s_cost[n - 1u], 1u);

@@ -120,22 +120,6 @@ static int same_corner_states(const frac_controller *a, const frac_controller *b
 
 /* ---- statistics (target only) --------------------------------------------- */
 
-static void shell_sort_u16(uint16_t *v, uint32_t n)
-{
-    static const uint32_t gaps[] = { 701u, 301u, 132u, 57u, 23u, 10u, 4u, 1u };
-    uint32_t g, i, j;
-    for (g = 0u; g < sizeof gaps / sizeof gaps[0]; ++g) {
-        const uint32_t gap = gaps[g];
-        for (i = gap; i < n; ++i) {
-            const uint16_t t = v[i];
-            for (j = i; j >= gap && v[j - gap] > t; j -= gap) {
-                v[j] = v[j - gap];
-            }
-            v[j] = t;
-        }
-    }
-}
-
 static void out_cost_line(const char *what, const char *case_name, const char *stat, uint64_t per_call,
                           uint64_t total, uint64_t reps)
 {
@@ -275,7 +259,7 @@ static void run_case(uint32_t case_index, const char *case_name)
     FRAC_CHECK(n > 0u && n <= FRAC_TV_MAX_CASE_STEPS);
 
     if (frac_cost_available() && n > 0u) {
-        shell_sort_u16(s_cost_step, n);
+        frac_sort_u16(s_cost_step, n);
         out_cost_line("step4", case_name, "min", s_cost_step[0], s_cost_step[0], 1u);
         out_cost_line("step4", case_name, "median", s_cost_step[n / 2u], s_cost_step[n / 2u], 1u);
         out_cost_line("step4", case_name, "max", s_cost_step[n - 1u], s_cost_step[n - 1u], 1u);
