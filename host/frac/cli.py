@@ -9,6 +9,7 @@ from __future__ import annotations
 import argparse
 import json
 import sys
+import threading
 import time
 from collections.abc import Sequence
 from pathlib import Path
@@ -349,7 +350,10 @@ def _cmd_hil(args: argparse.Namespace) -> int:
     from frac.report import metrics_table
     from frac.road import make_road
 
+    stop = threading.Event()
+
     def on_sigterm(signum: int, frame: object) -> None:
+        stop.set()  # checked every cycle, in case the interrupt below lands where it is swallowed
         raise KeyboardInterrupt
 
     cal = _load(args)
@@ -369,7 +373,7 @@ def _cmd_hil(args: argparse.Namespace) -> int:
             response_timeout_s=args.response_timeout, faults=[parse_fault(f) for f in args.fault or ()],
             tester=[parse_tester_action(t) for t in args.tester or ()], imperfections=_imperfections(args),
             log_path=None if args.log_format == "none" else out_dir / "bus", log_format=args.log_format,
-            progress=_progress("hil", args.quiet),
+            progress=_progress("hil", args.quiet), stop=stop,
         )  # fmt: skip
         cfg.check()
         if args.calibration is not None and cfg.resolved_ecu() == "process":

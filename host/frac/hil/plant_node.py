@@ -30,6 +30,7 @@ docs/ecu.md section 4).
 from __future__ import annotations
 
 import collections
+import threading
 import time
 from collections.abc import Callable
 from dataclasses import dataclass, field
@@ -145,6 +146,7 @@ class PlantNode:
         settings: NodeSettings | None = None,
         channel: str = "",
         progress: Callable[[float], None] | None = None,
+        stop: threading.Event | None = None,
     ) -> None:
         self.settings = settings or NodeSettings()
         if self.settings.timing not in TIMINGS:
@@ -156,6 +158,7 @@ class PlantNode:
         self.reference = reference
         self.channel = channel
         self.progress = progress
+        self.stop = stop
         self.period_s = cal.timing.control_period_s
         self.plant = FullCarPlant(cal, imperfections, n_cars=1)
         self.n_steps = round(duration_s / self.period_s)
@@ -390,6 +393,10 @@ class PlantNode:
         self.completed = k + 1
 
     def _report_progress(self, k: int) -> None:
+        # A stop request (SIGTERM/SIGINT in the CLI) ends the run at a cycle boundary even where the
+        # signal handler's own KeyboardInterrupt was swallowed (e.g. raised inside a finaliser).
+        if self.stop is not None and self.stop.is_set():
+            raise KeyboardInterrupt
         if self.progress is not None and (k + 1) % max(1, self.n_steps // 20) == 0:
             self.progress((k + 1) / self.n_steps)
 

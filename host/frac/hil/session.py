@@ -17,6 +17,7 @@ ECU choices (:attr:`HilConfig.ecu`):
 from __future__ import annotations
 
 import contextlib
+import threading
 import time
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
@@ -75,6 +76,7 @@ class HilConfig:
     log_format: str = "log"
     ecu_ready_timeout_s: float = 10.0
     progress: Callable[[float], None] | None = None
+    stop: threading.Event | None = None  # set it to end the run at the next cycle (as an interrupt)
 
     def resolved_ecu(self) -> str:
         kind = self.ecu or ("embedded" if self.interface == "virtual" else "process")
@@ -189,7 +191,7 @@ def run_hil(cal: Calibration, cfg: HilConfig) -> HilResult:
             injector=FaultInjector(cfg.faults, period, n_cycles),
             tester=Tester(cfg.tester, period), reference=reference,
             settings=NodeSettings(cfg.timing, cfg.response_timeout_s, cfg.time_scale, cfg.actuator_timeout_cycles),
-            channel=cfg.channel, progress=cfg.progress,
+            channel=cfg.channel, progress=cfg.progress, stop=cfg.stop,
         )  # fmt: skip
         if isinstance(ecu, EmbeddedEcu):
             ecu.clock_us = node.sim_clock_us  # simulated time drives the in-process ECU's clock
