@@ -29,7 +29,7 @@ import ctypes
 import os
 import shutil
 import subprocess
-from collections.abc import Mapping
+from collections.abc import Callable, Mapping
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -303,6 +303,19 @@ class SilLibrary:
         return out
 
 
+def declare_functions(
+    cdll: ctypes.CDLL, signatures: Mapping[str, tuple[object, list[object]]], missing: Callable[[str], Exception]
+) -> None:
+    """Set restype/argtypes of every function in ``signatures``; a missing export raises ``missing(name)``."""
+    for name, (restype, argtypes) in signatures.items():
+        try:
+            fn = getattr(cdll, name)
+        except AttributeError:
+            raise missing(name) from None
+        fn.restype = restype
+        fn.argtypes = argtypes
+
+
 def _declare(cdll: ctypes.CDLL) -> None:
     sig: dict[str, tuple[object, list[object]]] = {
         "frac_abi_version": (ctypes.c_uint32, []),
@@ -319,13 +332,9 @@ def _declare(cdll: ctypes.CDLL) -> None:
         "frac_sil_schedule_batch": (None, [_P, _P, _SZ, ctypes.c_int32, _P]),
         "frac_sil_params_check": (ctypes.c_uint32, [_P]),
     }
-    for name, (restype, argtypes) in sig.items():
-        try:
-            fn = getattr(cdll, name)
-        except AttributeError:
-            raise FirmwareLayoutError(f"the C library does not export {name}(); rebuild it") from None
-        fn.restype = restype
-        fn.argtypes = argtypes
+    declare_functions(
+        cdll, sig, lambda name: FirmwareLayoutError(f"the C library does not export {name}(); rebuild it")
+    )
 
 
 def check_layout(lib: SilLibrary, expected: Mapping[str, int] | None = None) -> None:

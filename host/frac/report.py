@@ -22,13 +22,23 @@ from frac.simulate import SimulationResult
 TIME_SERIES_FORMATS = ("npz", "csv")
 
 
-def _matplotlib():
+def pyplot():
+    """matplotlib.pyplot on the non-interactive Agg backend (PNG files, no display needed)."""
     import matplotlib
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
     return plt
+
+
+def save_figure(fig, title: str, path: Path) -> Path:
+    """Title, tight layout, write ``path`` as PNG and release the figure; returns ``path``."""
+    fig.suptitle(title)
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    pyplot().close(fig)
+    return path
 
 
 def write_time_series(result: SimulationResult, path: Path, fmt: str = "npz", car: int = 0) -> Path:
@@ -120,7 +130,7 @@ def variants_table(metrics: Mapping[str, Mapping[str, float]], keys: Sequence[st
 
 def plot_body(results: Sequence[SimulationResult], path: Path, car: int = 0) -> Path:
     """Figures 6-8: bounce, pitch, roll (left) and their accelerations (right)."""
-    plt = _matplotlib()
+    plt = pyplot()
     fig, axes = plt.subplots(3, 2, figsize=(11, 8.5), sharex=True)
     rows = [
         ("bounce_m", 1e3, "bounce (mm)", "bounce_acc_m_s2", 1.0, "bounce acc. (m/s²)"),
@@ -138,18 +148,14 @@ def plot_body(results: Sequence[SimulationResult], path: Path, car: int = 0) -> 
     axes[-1, 0].set_xlabel("time (s)")
     axes[-1, 1].set_xlabel("time (s)")
     axes[0, 0].legend(loc="best", fontsize=8)
-    fig.suptitle(f"Body motion, road '{results[0].road}'")
-    fig.tight_layout()
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
-    return path
+    return save_figure(fig, f"Body motion, road '{results[0].road}'", path)
 
 
 def plot_corners(
     results: Sequence[SimulationResult], signal: str, scale: float, ylabel: str, title: str, path: Path, car: int = 0
 ) -> Path:
     """One panel per corner (figures 9 and 10)."""
-    plt = _matplotlib()
+    plt = pyplot()
     fig, axes = plt.subplots(2, 2, figsize=(11, 6.5), sharex=True, sharey=True)
     for j, (ax, corner) in enumerate(zip(axes.ravel(), CORNERS, strict=True)):
         for r in results:
@@ -160,11 +166,7 @@ def plot_corners(
     for ax in axes[-1]:
         ax.set_xlabel("time (s)")
     axes[0, 0].legend(loc="best", fontsize=8)
-    fig.suptitle(title)
-    fig.tight_layout()
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
-    return path
+    return save_figure(fig, title, path)
 
 
 def plot_simulation(results: Sequence[SimulationResult], out_dir: Path) -> list[Path]:
@@ -187,7 +189,7 @@ def plot_frf(
     title: str,
 ) -> Path:
     """Gain curves: one panel per output, one line per controller (figures 11-15)."""
-    plt = _matplotlib()
+    plt = pyplot()
     outputs = list(labels)
     ncols = 2
     nrows = math.ceil(len(outputs) / ncols)
@@ -201,8 +203,4 @@ def plot_frf(
     for ax in axes.ravel()[len(outputs) :]:
         ax.set_visible(False)
     axes[0, 0].legend(loc="best", fontsize=8)
-    fig.suptitle(title)
-    fig.tight_layout()
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
-    return path
+    return save_figure(fig, title, path)

@@ -26,7 +26,7 @@ from pathlib import Path
 
 import can
 
-from frac.firmware import FirmwareError, ParamsBlock, load_library
+from frac.firmware import FirmwareError, ParamsBlock, declare_functions, load_library
 from frac.hil.errors import EcuError
 from frac.hil.frames import ecu_port_accepts, message_from_wire, wire_flags
 
@@ -58,13 +58,9 @@ def _declare(cdll: ctypes.CDLL) -> None:
         "frac_sil_ecu_cycle_counter": (_U32, [_P]),
         "frac_sil_ecu_mode": (_U32, [_P]),
     }
-    for name, (restype, argtypes) in sig.items():
-        try:
-            fn = getattr(cdll, name)
-        except AttributeError:
-            raise EcuError(f"the SIL library does not export {name}() (frac_sil_app.c); rebuild it") from None
-        fn.restype = restype
-        fn.argtypes = argtypes
+    declare_functions(
+        cdll, sig, lambda name: EcuError(f"the SIL library does not export {name}() (frac_sil_app.c); rebuild it")
+    )
 
 
 class SilEcu:

@@ -47,12 +47,10 @@ def _json_clean(obj: object) -> object:
 
 def plot_ecu_status(result: HilResult, path: Path) -> Path:
     """Commanded force, fault bits and ρ̂ per corner from the bus."""
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
     from frac.calibration import CORNERS
+    from frac.report import pyplot, save_figure
+
+    plt = pyplot()
 
     s = result.simulation.signals
     t = result.simulation.t_s
@@ -68,11 +66,7 @@ def plot_ecu_status(result: HilResult, path: Path) -> Path:
     for ax in axes:
         ax.grid(alpha=0.3)
         ax.legend(loc="best", fontsize=8, ncol=4)
-    fig.suptitle(f"ECU over the bus, road '{result.simulation.road}'")
-    fig.tight_layout()
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
-    return path
+    return save_figure(fig, f"ECU over the bus, road '{result.simulation.road}'", path)
 
 
 def write_hil_results(result: HilResult, out_dir: Path, fmt: str = "npz", plots: bool = True) -> list[Path]:
