@@ -67,6 +67,13 @@ void frac_check_fail(int line, const char *msg);
 
 /* Sort v[0..n) ascending in place (Shell sort, no allocation): median/percentiles of cost samples. */
 void frac_sort_u16(uint16_t *v, uint32_t n);
+
+/* One cost line "C <what>.<case>.<stat> <per_call> <total> <reps>" (parsed by bench_target.py). */
+void frac_out_cost_line(const char *what, const char *case_name, const char *stat, uint64_t per_call,
+                        uint64_t total, uint64_t reps);
+
+/* Sort the n per-call samples and print their min, median, max and mean (of total over n) lines. */
+void frac_out_cost_stats(const char *what, const char *case_name, uint16_t *samples, uint32_t n, uint64_t total);
 #define FRAC_CHECK(cond) \
     do { if (!(cond)) { frac_check_fail(__LINE__, #cond); } } while (0)
 #define FRAC_CHECK_EQ(a, b) \

@@ -257,3 +257,33 @@ void frac_sort_u16(uint16_t *v, uint32_t n)
         }
     }
 }
+
+void frac_out_cost_line(const char *what, const char *case_name, const char *stat, uint64_t per_call,
+                          uint64_t total, uint64_t reps)
+{
+    frac_out_str("C ");
+    frac_out_str(what);
+    frac_out_str(".");
+    frac_out_str(case_name);
+    frac_out_str(".");
+    frac_out_str(stat);
+    frac_out_str(" ");
+    frac_out_u64(per_call);
+    frac_out_str(" ");
+    frac_out_u64(total);
+    frac_out_str(" ");
+    frac_out_u64(reps);
+    frac_out_eol();
+}
+
+void frac_out_cost_stats(const char *what, const char *case_name, uint16_t *samples, uint32_t n, uint64_t total)
+{
+    if (n == 0u) {
+        return;
+    }
+    frac_sort_u16(samples, n);
+    frac_out_cost_line(what, case_name, "min", samples[0], samples[0], 1u);
+    frac_out_cost_line(what, case_name, "median", samples[n / 2u], samples[n / 2u], 1u);
+    frac_out_cost_line(what, case_name, "max", samples[n - 1u], samples[n - 1u], 1u);
+    frac_out_cost_line(what, case_name, "mean", (total + n / 2u) / n, total, n);
+}

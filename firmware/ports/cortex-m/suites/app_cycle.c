@@ -127,20 +127,6 @@ static void run_last_frame(void *p)
     frac_app_on_frame(c->app, &c->frames[FRAC_APP_CORNERS - 1u], c->now_us);
 }
 
-static void out_cost(const char *case_name, const char *stat, uint64_t per_call, uint64_t total, uint64_t reps)
-{
-    frac_out_str("C app_cycle.");
-    frac_out_str(case_name);
-    frac_out_str(".");
-    frac_out_str(stat);
-    frac_out_str(" ");
-    frac_out_u64(per_call);
-    frac_out_str(" ");
-    frac_out_u64(total);
-    frac_out_str(" ");
-    frac_out_u64(reps);
-    frac_out_eol();
-}
 
 static void run_app_case(const char *case_name, uint32_t first, uint32_t rows)
 {
@@ -221,11 +207,7 @@ static void run_app_case(const char *case_name, uint32_t first, uint32_t rows)
                 s_cost[n++] = s_cost[k];
             }
         }
-        frac_sort_u16(s_cost, n);
-        out_cost(case_name, "min", s_cost[0], s_cost[0], 1u);
-        out_cost(case_name, "median", s_cost[n / 2u], s_cost[n / 2u], 1u);
-        out_cost(case_name, "max", s_cost[n - 1u], s_cost[n - 1u], 1u);
-        out_cost(case_name, "mean", (total + n / 2u) / n, total, n);
+        frac_out_cost_stats("app_cycle", case_name, s_cost, n, total);
         frac_out_str("S app_rx_step.");
         frac_out_str(case_name);
         frac_out_str(" ");

@@ -120,23 +120,6 @@ static int same_corner_states(const frac_controller *a, const frac_controller *b
 
 /* ---- statistics (target only) --------------------------------------------- */
 
-static void out_cost_line(const char *what, const char *case_name, const char *stat, uint64_t per_call,
-                          uint64_t total, uint64_t reps)
-{
-    frac_out_str("C ");
-    frac_out_str(what);
-    frac_out_str(".");
-    frac_out_str(case_name);
-    frac_out_str(".");
-    frac_out_str(stat);
-    frac_out_str(" ");
-    frac_out_u64(per_call);
-    frac_out_str(" ");
-    frac_out_u64(total);
-    frac_out_str(" ");
-    frac_out_u64(reps);
-    frac_out_eol();
-}
 
 static uint16_t sat_u16(uint64_t v)
 {
@@ -259,14 +242,10 @@ static void run_case(uint32_t case_index, const char *case_name)
     FRAC_CHECK(n > 0u && n <= FRAC_TV_MAX_CASE_STEPS);
 
     if (frac_cost_available() && n > 0u) {
-        frac_sort_u16(s_cost_step, n);
-        out_cost_line("step4", case_name, "min", s_cost_step[0], s_cost_step[0], 1u);
-        out_cost_line("step4", case_name, "median", s_cost_step[n / 2u], s_cost_step[n / 2u], 1u);
-        out_cost_line("step4", case_name, "max", s_cost_step[n - 1u], s_cost_step[n - 1u], 1u);
-        out_cost_line("step4", case_name, "mean", (step_total + n / 2u) / n, step_total, n);
-        out_cost_line("raw2q4", case_name, "min", conv_min, conv_min, 1u);
-        out_cost_line("raw2q4", case_name, "max", conv_max, conv_max, 1u);
-        out_cost_line("raw2q4", case_name, "mean", (conv_total + n / 2u) / n, conv_total, n);
+        frac_out_cost_stats("step4", case_name, s_cost_step, n, step_total);
+        frac_out_cost_line("raw2q4", case_name, "min", conv_min, conv_min, 1u);
+        frac_out_cost_line("raw2q4", case_name, "max", conv_max, conv_max, 1u);
+        frac_out_cost_line("raw2q4", case_name, "mean", (conv_total + n / 2u) / n, conv_total, n);
         frac_out_str("S step4.");
         frac_out_str(case_name);
         frac_out_str(" ");
