@@ -125,6 +125,28 @@ def _add_plant_options(p: argparse.ArgumentParser) -> None:
     )
 
 
+def _add_road_options(p: argparse.ArgumentParser, *, speed: bool = True) -> None:
+    from frac.road import ROAD_NAMES
+
+    p.add_argument("--road", default="ramp", choices=ROAD_NAMES, help="road profile ('frac roads' lists options)")
+    p.add_argument("--road-option", action="append", metavar="KEY=VALUE",
+                   help="road option, repeatable, e.g. --road-option height_m=0.08")  # fmt: skip
+    if speed:
+        p.add_argument("--speed", type=float, metavar="M/S", help="vehicle speed, m/s (default: calibration, 20)")
+    p.add_argument("--duration", type=float, metavar="S", help="simulated time, s (default: the road's recommendation)")
+
+
+def _road_and_duration(args: argparse.Namespace, cal: Calibration) -> tuple[Any, float]:
+    """The road of --road/--road-option/--speed and the simulated time (--duration or the road's own)."""
+    from frac.road import make_road
+
+    options: dict[str, Any] = _key_values(args.road_option, "--road-option")
+    if getattr(args, "speed", None) is not None:
+        options["speed_m_per_s"] = args.speed
+    road = make_road(args.road, cal.vehicle, **options)
+    return road, (args.duration if args.duration is not None else road.default_duration_s)
+
+
 def _load(args: argparse.Namespace) -> Calibration:
     return load_calibration(args.calibration)
 
@@ -149,16 +171,11 @@ def _prepare_out(path: Path) -> Path:
 
 def _cmd_simulate(args: argparse.Namespace) -> int:
     from frac.report import plot_simulation, write_metrics_json, write_time_series
-    from frac.road import make_road
     from frac.simulate import simulate
 
     cal = _load(args)
     controllers = _controllers(args.controller)
-    options: dict[str, Any] = _key_values(args.road_option, "--road-option")
-    if args.speed is not None:
-        options["speed_m_per_s"] = args.speed
-    road = make_road(args.road, cal.vehicle, **options)
-    duration = args.duration if args.duration is not None else road.default_duration_s
+    road, duration = _road_and_duration(args, cal)
     imperfections = _imperfections(args)
     out_dir = _prepare_out(args.out)
     settings = {
@@ -248,7 +265,6 @@ def _cmd_sweep(args: argparse.Namespace) -> int:
 
     from frac.plant import Imperfections
     from frac.report import variants_table, write_metrics_json
-    from frac.road import make_road
     from frac.simulate import simulate
 
     cal = _load(args)
@@ -258,8 +274,7 @@ def _cmd_sweep(args: argparse.Namespace) -> int:
     except ValueError:
         raise CliError(f"--payload-kg takes comma-separated numbers, got {args.payload_kg!r}") from None
     variants = [Imperfections(payload_kg=p) for p in payloads]
-    road = make_road(args.road, cal.vehicle, **_key_values(args.road_option, "--road-option"))
-    duration = args.duration if args.duration is not None else road.default_duration_s
+    road, duration = _road_and_duration(args, cal)
     out_dir = _prepare_out(args.out)
     table: dict[str, dict[str, float]] = {}
     for name in controllers:
@@ -348,7 +363,6 @@ def _cmd_hil(args: argparse.Namespace) -> int:
     from frac.hil import HilConfig, HilError, HilRunError, parse_fault, parse_tester_action, run_hil
     from frac.hil.results import hil_metrics, write_hil_results
     from frac.report import metrics_table
-    from frac.road import make_road
 
     stop = threading.Event()
 
@@ -357,11 +371,7 @@ def _cmd_hil(args: argparse.Namespace) -> int:
         raise KeyboardInterrupt
 
     cal = _load(args)
-    options: dict[str, Any] = _key_values(args.road_option, "--road-option")
-    if args.speed is not None:
-        options["speed_m_per_s"] = args.speed
-    road = make_road(args.road, cal.vehicle, **options)
-    duration = args.duration if args.duration is not None else road.default_duration_s
+    road, duration = _road_and_duration(args, cal)
     if args.external_ecu and args.ecu is not None:
         raise CliError("--ecu PATH starts frac-ecu; --external-ecu uses one already on the bus: give one of them")
     ecu_kind = "external" if args.external_ecu else ("process" if args.ecu is not None else None)
@@ -455,7 +465,6 @@ def _cmd_busload(args: argparse.Namespace) -> int:
 
 def build_parser() -> argparse.ArgumentParser:
     from frac.controllers import CONTROLLER_HELP
-    from frac.road import ROAD_NAMES
 
     controllers_help = "; ".join(f"{k}: {v}" for k, v in CONTROLLER_HELP.items())
     parser = argparse.ArgumentParser(
@@ -482,11 +491,7 @@ def build_parser() -> argparse.ArgumentParser:
     )
     p.add_argument("--controller", default=",".join(DEFAULT_COMPARISON),
                    help=f"comma-separated controllers to compare. {controllers_help}")  # fmt: skip
-    p.add_argument("--road", default="ramp", choices=ROAD_NAMES, help="road profile ('frac roads' lists options)")
-    p.add_argument("--road-option", action="append", metavar="KEY=VALUE",
-                   help="road option, repeatable, e.g. --road-option height_m=0.08")  # fmt: skip
-    p.add_argument("--speed", type=float, metavar="M/S", help="vehicle speed, m/s (default: calibration, 20)")
-    p.add_argument("--duration", type=float, metavar="S", help="simulated time, s (default: the road's recommendation)")
+    _add_road_options(p)
     p.add_argument("--out", type=Path, default=Path("results/simulate"), metavar="DIR", help="output folder")
     p.add_argument("--format", choices=("npz", "csv"), default="npz", help="time-series file format")
     p.add_argument("--no-plots", action="store_true", help="skip the PNG plots")
@@ -528,9 +533,7 @@ def build_parser() -> argparse.ArgumentParser:
     )
     p.add_argument("--controller", default="passive,frac", help="comma-separated controllers")
     p.add_argument("--payload-kg", default="0,100,200,300,400", metavar="LIST", help="payloads, kg, comma-separated")
-    p.add_argument("--road", default="ramp", choices=ROAD_NAMES, help="road profile")
-    p.add_argument("--road-option", action="append", metavar="KEY=VALUE", help="road option, repeatable")
-    p.add_argument("--duration", type=float, metavar="S", help="simulated time, s (default: the road's recommendation)")
+    _add_road_options(p, speed=False)
     p.add_argument("--out", type=Path, default=Path("results/sweep"), metavar="DIR", help="output folder")
     p.add_argument("--quiet", action="store_true", help="no progress output")
     _add_calibration_option(p)
@@ -583,10 +586,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--fault", action="append", metavar="KIND:OPTS",
                    help="fault injection, repeatable, e.g. drop:corner=FL,t=1.0-1.5; kinds: drop delay duplicate "
                         "bad_crc frozen_counter wrong_dlc out_of_range sensor_fault freeze flood ecu_kill")  # fmt: skip
-    p.add_argument("--road", default="ramp", choices=ROAD_NAMES, help="road profile ('frac roads' lists options)")
-    p.add_argument("--road-option", action="append", metavar="KEY=VALUE", help="road option, repeatable")
-    p.add_argument("--speed", type=float, metavar="M/S", help="vehicle speed, m/s (default: calibration, 20)")
-    p.add_argument("--duration", type=float, metavar="S", help="simulated time, s (default: the road's recommendation)")
+    _add_road_options(p)
     p.add_argument("--out", type=Path, default=Path("results/hil"), metavar="DIR", help="output folder")
     p.add_argument("--format", choices=("npz", "csv"), default="npz", help="time-series file format")
     p.add_argument("--log-format", choices=("log", "asc", "blf", "none"), default="log",
