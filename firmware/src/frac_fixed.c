@@ -322,7 +322,6 @@ uint32_t frac_ratio_q30_fast(uint64_t num, uint64_t den, int negative)
     uint32_t q;   /* floor(n32 * 2^32 / d32): the ratio in Q0.32 */
     uint32_t rem;
     uint32_t mag; /* ratio in Q2.30, rounded half up */
-    uint32_t lz;
 
     if (den == 0u) {
         return 0u;
@@ -338,7 +337,7 @@ uint32_t frac_ratio_q30_fast(uint64_t num, uint64_t den, int negative)
         d32 = (uint32_t)(den >> s);
         n32 = (uint32_t)(num >> s);
     } else {
-        lz = frac_clz32((uint32_t)den);
+        const uint32_t lz = frac_clz32((uint32_t)den);
         d32 = (uint32_t)den << lz;
         n32 = (uint32_t)num << lz;
     }
