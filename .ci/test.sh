@@ -1,12 +1,17 @@
 #!/usr/bin/env bash
-# Every test of FRAC, in one command: set-up, lint, generated-file freshness, C unit tests (gcc, clang,
-# sanitizers), Python tests, cross builds and on-target tests, vcan HIL tests, fuzzing.
+# Every test of FRAC, in one command: set-up, lint, mypy, generated-file freshness, cppcheck + MISRA,
+# C unit tests (gcc with coverage, clang, sanitizers), Python tests (with coverage), the coverage gates,
+# a sample of the mutation tests, state fault injection, cross builds and on-target tests, vcan HIL
+# tests, fuzzing.
 #
 #   .ci/test.sh                 everything
-#   .ci/test.sh STAGE...        only the named stages (see `stages` below)
+#   .ci/test.sh STAGE...        only the named stages (see `stages` below; `coverage` reads what the
+#                               c_gcc and python stages measured, so name them too)
 #
-# Each stage's output goes to build/ci-logs/<stage>.log and, on failure, to the terminal. The last line
-# is "N passed, N failed" over stages. Exit status 0 only when every stage passed.
+# Each stage's output goes to build/ci-logs/<stage>.log and, on failure, to the terminal. Each stage's
+# time is printed and written to build/ci-logs/stage-times.json ({"stages": {name: {"seconds", "ok"}},
+# "total_seconds"}). The last line is "N passed, N failed" over stages. Exit status 0 only when every
+# stage passed.
 set -uo pipefail
 ROOT=$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)
 cd "$ROOT"
@@ -22,6 +27,16 @@ stage_lint() {
   .venv/bin/ruff check host tests benchmarks
 }
 
+stage_mypy() {
+  .venv/bin/mypy host
+}
+
+# cppcheck's own checks + the MISRA C:2012 addon over the firmware, against the deviation record
+# tests/static/misra-deviations.toml (docs/misra.md): any finding beyond the record fails.
+stage_static() {
+  "$PY" tests/static/run_cppcheck.py --jobs "$JOBS"
+}
+
 stage_generated() {
   "$PY" -m frac.codegen --check
 }
@@ -33,7 +48,12 @@ cmake_build_and_test() { # dir, extra cmake args...
     ctest --test-dir "$dir" --output-on-failure -j "$JOBS"
 }
 
-stage_c_gcc() { cmake_build_and_test build/ci-gcc -DCMAKE_C_COMPILER=gcc; }
+# gcc, -O0 with --coverage: the counters of the C tests here and of the Python tests (stage python, which
+# loads this build's libfrac_sil.so) add up in build/ci-gcc; the coverage stage reads them.
+stage_c_gcc() {
+  [[ -d build/ci-gcc ]] && find build/ci-gcc -name '*.gcda' -delete
+  cmake_build_and_test build/ci-gcc -DCMAKE_C_COMPILER=gcc -DCMAKE_BUILD_TYPE=Debug -DCMAKE_C_FLAGS=--coverage
+}
 stage_c_clang() { cmake_build_and_test build/ci-clang -DCMAKE_C_COMPILER=clang; }
 
 stage_c_sanitize() {
@@ -48,8 +68,43 @@ stage_c_sanitize() {
     UBSAN_OPTIONS=halt_on_error=1:print_stacktrace=1 "$PY" -m pytest -q -p no:cacheprovider -m firmware tests/python
 }
 
+coverage_sil_library() { # the --coverage libfrac_sil.so of build/ci-gcc (built when missing)
+  local lib
+  lib=$(find build/ci-gcc -name 'libfrac_sil.so' 2>/dev/null | head -n 1)
+  if [[ -z $lib ]]; then
+    cmake -S . -B build/ci-gcc -DCMAKE_C_COMPILER=gcc -DCMAKE_BUILD_TYPE=Debug -DCMAKE_C_FLAGS=--coverage >/dev/null &&
+      cmake --build build/ci-gcc -j "$JOBS" --target frac_sil >&2 || return 1
+    lib=$(find build/ci-gcc -name 'libfrac_sil.so' | head -n 1)
+  fi
+  echo "$ROOT/$lib"
+}
+
 stage_python() {
-  "$PY" -m pytest -q -p no:cacheprovider tests/python
+  local lib
+  lib=$(coverage_sil_library) || return 1
+  rm -f build/coverage/python.json .coverage
+  FRAC_SIL_LIBRARY=$lib COVERAGE_FILE=build/coverage/.coverage "$PY" -m pytest -q -p no:cacheprovider \
+    --cov=frac --cov-report=json:build/coverage/python.json --cov-report=html:build/coverage/python-html \
+    tests/python
+}
+
+# gcovr over firmware/src (C + Python tests together) and pytest-cov of host/frac, against
+# tests/coverage/gates.toml; reports in build/coverage/.
+stage_coverage() {
+  "$PY" tests/coverage/check_coverage.py --build build/ci-gcc --python build/coverage/python.json
+}
+
+# A random sample of the generated mutants of the C safety logic (tests/mutation/targets.toml); the whole
+# set: benchmarks/mutation.sh. The sample changes with the seed (the date), so over days all are drawn.
+stage_mutation() {
+  "$PY" tests/mutation/auto_mutate.py --sample "${FRAC_MUTATION_SAMPLE:-12}" \
+    --seed "${FRAC_MUTATION_SEED:-$(date +%Y%m%d)}" --jobs "$JOBS" --report build/mutation/ci-sample.json
+}
+
+# Bit flips in the controller context, with and without the run-time guard (frac_guard.h): no harmful
+# injection with the guard on. CI runs a part; the script's default is the full 10 000 per setting.
+stage_faults() {
+  "$PY" tests/faults/inject_faults.py --injections "${FRAC_FAULT_INJECTIONS:-2000}" --out build/faults/ci.json
 }
 
 stage_cross() {
@@ -64,29 +119,41 @@ stage_fuzz() {
   bash tests/fuzz/run-fuzz.sh "${FRAC_FUZZ_SECONDS:-60}"
 }
 
-stages=(lint generated c_gcc c_clang c_sanitize python cross hil fuzz)
+all_stages=(lint mypy generated static c_gcc c_clang c_sanitize python coverage mutation faults cross hil fuzz)
+stages=("${all_stages[@]}")
 (($# > 0)) && stages=("$@")
+for s in "${stages[@]}"; do
+  declare -F "stage_$s" >/dev/null || { echo "unknown stage '$s' (known: ${all_stages[*]})"; exit 2; }
+done
+
+TIMES=$LOGS/stage-times.json
+times_json="" # "name": {...}, ...
+write_times() { # total seconds
+  printf '{\n  "stages": {%s\n  },\n  "total_seconds": %s\n}\n' "${times_json%,}" "$1" >"$TIMES"
+}
 
 passed=0 failed=0 failed_names=()
 start_all=$(date +%s)
 for s in "${stages[@]}"; do
-  if ! declare -F "stage_$s" >/dev/null; then
-    echo "unknown stage '$s' (known: lint generated c_gcc c_clang c_sanitize python cross hil fuzz)"
-    exit 2
-  fi
   t0=$(date +%s)
   log="$LOGS/$s.log"
   if "stage_$s" >"$log" 2>&1; then
+    ok=true
     passed=$((passed + 1))
-    summary=$(grep -E "passed|tests passed|no duplicates|All checks passed" "$log" | tail -n 1)
+    summary=$(grep -E "passed|tests passed|no duplicates|All checks passed|Success:|new$|gates held|mutation score|^guard on" "$log" | tail -n 1)
     echo "== $s: ok ($(($(date +%s) - t0)) s) ${summary}"
   else
+    ok=false
     failed=$((failed + 1))
     failed_names+=("$s")
     echo "== $s: FAILED ($(($(date +%s) - t0)) s), last lines of $log:"
     tail -n 40 "$log" | sed 's/^/   | /'
   fi
+  [[ $s == coverage ]] && grep -E " %  " "$log" | sed 's/^/   /' # the coverage figures, always shown
+  times_json+=$'\n'"    \"$s\": {\"seconds\": $(($(date +%s) - t0)), \"ok\": $ok},"
+  write_times "$(($(date +%s) - start_all))"
 done
+echo "stage times (s): $(sed -n 's/^    "\([a-z_0-9]*\)": {"seconds": \([0-9]*\).*/\1 \2/p' "$TIMES" | paste -sd, - | sed 's/,/, /g'); written to $TIMES"
 echo "stages: ${passed} ok, ${failed} failed ${failed_names[*]:+(${failed_names[*]})} in $(($(date +%s) - start_all)) s"
 echo "stages: ${passed} passed, ${failed} failed"
 ((failed == 0))

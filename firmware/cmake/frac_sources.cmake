@@ -19,6 +19,7 @@ set(FRAC_CORE_SOURCES
     ${FRAC_SOURCE_ROOT}/firmware/src/frac_fixed.c
     ${FRAC_SOURCE_ROOT}/firmware/src/frac_fam.c
     ${FRAC_SOURCE_ROOT}/firmware/src/frac_law.c
+    ${FRAC_SOURCE_ROOT}/firmware/src/frac_guard.c    # run-time integrity checks of the law's context
     ${FRAC_SOURCE_ROOT}/firmware/generated/frac_fam_tables.c
     ${FRAC_SOURCE_ROOT}/firmware/generated/frac_calibration.c
     ${FRAC_SOURCE_ROOT}/firmware/src/frac_e2e.c

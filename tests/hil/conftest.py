@@ -80,8 +80,22 @@ def results() -> Path:
     return results_dir()
 
 
+def _progress(line: str) -> None:
+    """One line per step for the progress watchdog of tests/hil/run-vcan.sh ($FRAC_VCAN_PROGRESS)."""
+    path = os.environ.get("FRAC_VCAN_PROGRESS")
+    if path:
+        with open(path, "a", encoding="utf-8") as f:
+            f.write(f"{time.time() - _START:7.1f}s {line}\n")
+
+
+def pytest_collection_finish(session: pytest.Session) -> None:
+    _progress(f"collected {len(session.items)} tests")
+
+
 def pytest_runtest_logreport(report: pytest.TestReport) -> None:
     """One outcome per test: the call's, or a failure/skip of set-up or tear-down."""
+    if report.when == "teardown":
+        _progress(f"{len(_OUTCOMES)} done: {report.nodeid} {_OUTCOMES.get(report.nodeid, report.outcome)}")
     if (report.when == "call" or report.outcome != "passed") and (
         report.nodeid not in _OUTCOMES or report.outcome != "passed"
     ):

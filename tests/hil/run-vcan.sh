@@ -23,8 +23,9 @@
 #   --results DIR  results directory, the only host folder writable from the VM
 #                  (default: <repo>/build/hil-vcan)
 #   --fd           CAN FD: vcan0 gets mtu 72
-#   --timeout S    limit for the whole run (default 600 for the VM path, none on
-#                  the host path unless given)
+#   --timeout S    backstop limit for the whole run (default 600 for the VM path,
+#                  none on the host path unless given); the VM path also has the
+#                  progress watchdog below, which is what normally ends a stuck run
 #   --vm           skip path 1 (exercise the VM path on a box that has vcan)
 #   --no-vm        never boot a VM (path 1 or skip)
 # Environment:
@@ -38,6 +39,16 @@
 #   FRAC_VCAN_OVERLAY_REPO=0  keep the repo read-only in the VM (default: a
 #                             throwaway overlay makes it writable, changes are lost)
 #   FRAC_VCAN_VNG_OPTS="..."  extra vng options (word-split)
+# Progress watchdog (VM path): COMMAND may append one line per step of work to
+# $FRAC_VCAN_PROGRESS (a file in DIR; tests/hil/conftest.py writes one line per
+# finished test). The VM is stopped, with a message naming the last step, when
+#   - it has not booted after FRAC_VCAN_BOOT_TIMEOUT s (default 300),
+#   - no progress line came FRAC_VCAN_FIRST_TIMEOUT s after the boot (default
+#     600: interpreter start-up, imports and collection under TCG), or
+#   - after that, no new line for max(FRAC_VCAN_STALL_MIN (default 180),
+#     FRAC_VCAN_STALL_FACTOR (default 4) x the longest gap seen so far) s.
+# A loaded machine makes every step slower by the same factor, so the limits
+# scale with the measured pace instead of being a tight wall clock.
 
 set -u
 
@@ -92,6 +103,7 @@ if [ -x "$REPO/.venv/bin/python" ]; then
 fi
 export PATH
 export FRAC_VCAN_CHANNEL=$IFACE FRAC_VCAN_FD=$FD FRAC_VCAN_RESULTS=$RESULTS
+export FRAC_VCAN_PROGRESS=${FRAC_VCAN_PROGRESS:-$RESULTS/progress.log}
 
 now() { date +%s.%N; }
 secs() { awk -v a="$1" -v b="$2" 'BEGIN { printf "%.1f", b - a }'; }
@@ -324,6 +336,49 @@ PATH="$(dirname -- "$VNG"):$PATH" timeout --kill-after=15 "$TIMEOUT" \
 TPID=$!
 INTERRUPTED=0
 trap 'INTERRUPTED=1; log "interrupted, stopping the VM"; kill -TERM "$TPID" 2>/dev/null' INT TERM HUP
+# ---- progress watchdog (see the header): limits from the measured pace, not a fixed wall
+STALLED=""
+watchdog() {
+    local boot_limit=${FRAC_VCAN_BOOT_TIMEOUT:-300} first_limit=${FRAC_VCAN_FIRST_TIMEOUT:-600}
+    local stall_min=${FRAC_VCAN_STALL_MIN:-180} factor=${FRAC_VCAN_STALL_FACTOR:-4}
+    local t_boot="" t_last="" lines=0 n gap max_gap=0 limit now_s last_line
+    while kill -0 "$TPID" 2>/dev/null; do
+        sleep 1
+        now_s=$(date +%s)
+        if [ -z "$t_boot" ]; then
+            if [ -e "$JOBDIR/booted" ]; then
+                t_boot=$now_s; t_last=$now_s
+            elif (( now_s - ${T0%.*} > boot_limit )); then
+                STALLED="the VM did not boot within ${boot_limit}s (FRAC_VCAN_BOOT_TIMEOUT)"; break
+            fi
+            continue
+        fi
+        n=0; [ -f "$FRAC_VCAN_PROGRESS" ] && n=$(wc -l <"$FRAC_VCAN_PROGRESS")
+        if (( n > lines )); then
+            if (( lines > 0 )); then gap=$(( now_s - t_last )); (( gap > max_gap )) && max_gap=$gap; fi
+            lines=$n; t_last=$now_s
+            continue
+        fi
+        if (( lines == 0 )); then
+            limit=$first_limit
+        else
+            limit=$(( factor * max_gap )); (( limit < stall_min )) && limit=$stall_min
+        fi
+        if (( now_s - t_last > limit )); then
+            last_line="none yet"; (( lines > 0 )) && last_line=$(tail -n 1 "$FRAC_VCAN_PROGRESS")
+            STALLED="no progress for $(( now_s - t_last ))s (limit ${limit}s: "
+            if (( lines == 0 )); then STALLED+="FRAC_VCAN_FIRST_TIMEOUT"; else STALLED+="${factor} x the longest gap ${max_gap}s, at least ${stall_min}s"; fi
+            STALLED+=") after ${lines} progress lines; last: ${last_line}"
+            break
+        fi
+    done
+}
+rm -f -- "$FRAC_VCAN_PROGRESS"
+watchdog
+if [ -n "$STALLED" ]; then
+    log "TIMEOUT: $STALLED; stopping the VM"
+    kill -TERM "$TPID" 2>/dev/null
+fi
 wait "$TPID"; VNG_RC=$?
 while kill -0 "$TPID" 2>/dev/null; do wait "$TPID"; VNG_RC=$?; done
 trap - INT TERM HUP
@@ -348,6 +403,10 @@ if [ -s "$JOBDIR/rc" ]; then
     RC=$(cat "$JOBDIR/rc")
     log "path=vm: command exit $RC; $timing"
     exit "$RC"
+fi
+if [ -n "$STALLED" ]; then
+    log "TIMEOUT (progress watchdog): $STALLED; $timing"
+    exit 124
 fi
 if [ "$INTERRUPTED" = 1 ]; then
     log "interrupted: VM stopped before the command finished; $timing"
