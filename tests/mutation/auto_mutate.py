@@ -40,6 +40,7 @@ import os
 import random
 import re
 import shutil
+import signal
 import subprocess
 import sys
 import time
@@ -84,6 +85,7 @@ class Group:
     functions: list[str]  # empty: every function of the files
     ctest: str
     pytest: list[str] = field(default_factory=list)
+    targets: list[str] = field(default_factory=list)  # CMake targets to rebuild per mutant (empty: all)
 
 
 def mask_non_code(text: str) -> str:
@@ -168,8 +170,8 @@ def generate(group: Group) -> list[Mutant]:
 
 def load_groups(path: Path) -> list[Group]:
     doc = tomllib.loads(path.read_text(encoding="utf-8"))
-    return [Group(name, list(g["files"]), list(g.get("functions", [])), str(g["ctest"]), list(g.get("pytest", [])))
-            for name, g in doc.get("group", {}).items()]  # fmt: skip
+    return [Group(name, list(g["files"]), list(g.get("functions", [])), str(g["ctest"]), list(g.get("pytest", [])),
+                  list(g.get("targets", []))) for name, g in doc.get("group", {}).items()]  # fmt: skip
 
 
 def load_survivors(path: Path) -> dict[str, str]:
@@ -190,7 +192,7 @@ def _run(cmd: list[str], timeout: float, env: dict[str, str] | None = None) -> t
 class Rig:
     """The copied tree and its build: one configure, incremental builds per mutant."""
 
-    def __init__(self, jobs: int) -> None:
+    def __init__(self, jobs: int, mutated_files: set[str]) -> None:
         self.jobs = jobs
         files = subprocess.run(["git", "ls-files", "-z"], capture_output=True, cwd=ROOT, check=True).stdout
         for rel in filter(None, files.decode().split("\0")):
@@ -199,7 +201,10 @@ class Rig:
                 continue
             if not dst.exists() or dst.read_bytes() != src.read_bytes():
                 dst.parent.mkdir(parents=True, exist_ok=True)
-                shutil.copy2(src, dst)
+                shutil.copyfile(src, dst)  # a new mtime: make rebuilds what a killed run left mutated
+                shutil.copymode(src, dst)
+        for rel in mutated_files:  # a killed earlier run may have left objects built from a mutant
+            os.utime(TREE / rel)
         if not (BUILD / "CMakeCache.txt").exists():
             subprocess.run(["cmake", "-S", str(TREE), "-B", str(BUILD), "-DCMAKE_BUILD_TYPE=Debug",
                             "-DCMAKE_C_COMPILER=gcc"], check=True, capture_output=True)  # fmt: skip
@@ -249,13 +254,15 @@ class Rig:
         timeout = self.timeout_for(group)
         try:
             path.write_text(original[:m.start] + m.new + original[m.end:], encoding="utf-8")
-            rc, out, _ = _run(["cmake", "--build", str(BUILD), "-j", str(self.jobs)], 600)
+            targets = [a for t in group.targets + (["frac_sil"] if group.pytest and group.targets else [])
+                       for a in ("--target", t)]  # fmt: skip
+            rc, out, _ = _run(["cmake", "--build", str(BUILD), "-j", str(self.jobs), *targets], 600)
             if rc != 0:
                 err = next((ln for ln in out.splitlines() if "error" in ln), "build failed")
                 return "BROKEN", err.strip()[:160]
             rc, why = self.tests(group, timeout)
         finally:
-            path.write_text(original, encoding="utf-8")
+            path.write_text(original, encoding="utf-8")  # a new mtime: the next build recompiles it
         if rc == 0:
             return "SURVIVED", ""
         return "KILLED", (f"timeout after {timeout:.0f} s" if rc == 124 else why)
@@ -271,6 +278,7 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--function", action="append", default=[], help="ad hoc: a function of --file (repeatable)")
     ap.add_argument("--ctest", default="", help="ad hoc: ctest -R regex of the tests that guard --file")
     ap.add_argument("--pytest", nargs="*", default=[], help="ad hoc: pytest arguments run after ctest")
+    ap.add_argument("--target", action="append", default=[], help="ad hoc: CMake target to rebuild (default: all)")
     ap.add_argument("--op", action="append", choices=["ror", "const", "check", "logic"], help="only these operators")
     ap.add_argument("--sample", type=int, default=0, help="test N mutants drawn at random (0: all)")
     ap.add_argument("--seed", type=int, default=0, help="random seed of --sample (default: %(default)s)")
@@ -285,7 +293,7 @@ def main(argv: list[str] | None = None) -> int:
         bad = [f for f in args.file if not (ROOT / f).is_file()]
         if bad:
             ap.error(f"no such file: {', '.join(bad)}")
-        groups = [Group("adhoc", args.file, args.function, args.ctest, args.pytest)]
+        groups = [Group("adhoc", args.file, args.function, args.ctest, args.pytest, args.target)]
     else:
         groups = load_groups(TARGETS)
         if args.group:
@@ -310,10 +318,11 @@ def main(argv: list[str] | None = None) -> int:
         print(f"{len(mutants)} mutants")
         return 0
 
+    signal.signal(signal.SIGTERM, lambda *_: sys.exit(143))  # SIGTERM too puts the mutated file back
     survivors = load_survivors(SURVIVORS)
     WORK.mkdir(parents=True, exist_ok=True)
     t0 = time.monotonic()
-    rig = Rig(args.jobs)
+    rig = Rig(args.jobs, {m.file for m in mutants})
     results = []
     try:
         for i, m in enumerate(mutants, 1):
