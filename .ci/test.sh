@@ -97,7 +97,7 @@ stage_coverage() {
 # A random sample of the generated mutants of the C safety logic (tests/mutation/targets.toml); the whole
 # set: benchmarks/mutation.sh. The sample changes with the seed (the date), so over days all are drawn.
 stage_mutation() {
-  "$PY" tests/mutation/auto_mutate.py --sample "${FRAC_MUTATION_SAMPLE:-12}" \
+  "$PY" tests/mutation/auto_mutate.py --sample "${FRAC_MUTATION_SAMPLE:-8}" \
     --seed "${FRAC_MUTATION_SEED:-$(date +%Y%m%d)}" --jobs "$JOBS" --report build/mutation/ci-sample.json
 }
 

@@ -14,6 +14,7 @@
 #   test_law_mul16                  the same with the Cortex-M0+ 16x16 multiply path (FRAC_MUL16)
 #   test_app                        the ECU application: rx checks, faults, scheduling, status
 #   test_guard                      run-time integrity checks of the law's context (frac_guard.h)
+#   test_e2e                        E2E boundaries: shortest frame, max_delta clamp, delta edges
 #   test_crypto                     AES-128 and AES-CMAC against FIPS-197, SP 800-38A, RFC 4493
 #   test_secoc                      SecOC-style authenticator and freshness manager, development key
 #
@@ -117,6 +118,7 @@ if(NOT CMAKE_CROSSCOMPILING)
     # test_app: the ECU application (firmware/src/frac_app.c) on the real law.
     frac_add_cmocka_test(test_app SOURCES test_app.c)
     frac_add_cmocka_test(test_guard SOURCES test_guard.c)  # run-time integrity checks (frac_guard.h)
+    frac_add_cmocka_test(test_e2e SOURCES test_e2e.c)  # E2E boundaries the mutants found unpinned
     target_include_directories(test_app PRIVATE ${PROJECT_SOURCE_DIR}/tests/vectors)
 
     frac_add_cmocka_test(test_crypto SOURCES test_crypto.c)  # AES-128, AES-CMAC: FIPS-197, SP 800-38A, RFC 4493

@@ -280,6 +280,7 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--pytest", nargs="*", default=[], help="ad hoc: pytest arguments run after ctest")
     ap.add_argument("--target", action="append", default=[], help="ad hoc: CMake target to rebuild (default: all)")
     ap.add_argument("--op", action="append", choices=["ror", "const", "check", "logic"], help="only these operators")
+    ap.add_argument("--mutant", action="append", default=[], help="only the mutant with this id (repeatable)")
     ap.add_argument("--sample", type=int, default=0, help="test N mutants drawn at random (0: all)")
     ap.add_argument("--seed", type=int, default=0, help="random seed of --sample (default: %(default)s)")
     ap.add_argument("--list", action="store_true", help="print the mutants and exit")
@@ -310,6 +311,11 @@ def main(argv: list[str] | None = None) -> int:
             print(f"auto_mutate: group {g.name}: {', '.join(lost)} not defined in {', '.join(g.files)} "
                   "(renamed or gone? update tests/mutation/targets.toml)", file=sys.stderr)  # fmt: skip
             return 2
+    if args.mutant:
+        unknown = set(args.mutant) - {m.id for m in mutants}
+        if unknown:
+            ap.error(f"no mutant {', '.join(sorted(unknown))} (see --list)")
+        mutants = [m for m in mutants if m.id in args.mutant]
     if args.sample and args.sample < len(mutants):
         mutants = sorted(random.Random(args.seed).sample(mutants, args.sample), key=lambda m: m.id)
     if args.list:
