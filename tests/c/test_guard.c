@@ -44,6 +44,10 @@ static void test_clean_context_passes(void **state)
     (void)state;
     rig_init(&r);
     assert_int_equal(frac_guard_check(&r.guard, &r.ctrl), 0u);
+    r.ctrl.mode = FRAC_MODE_PASSIVE; /* every valid mode passes */
+    assert_int_equal(frac_guard_check(&r.guard, &r.ctrl), 0u);
+    r.ctrl.mode = FRAC_MODE_CONSTANT_GAINS;
+    assert_int_equal(frac_guard_check(&r.guard, &r.ctrl), 0u);
 }
 
 static void test_each_corruption_has_its_bit(void **state)
