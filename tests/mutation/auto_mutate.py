@@ -35,6 +35,7 @@ otherwise, 2 on bad arguments. Results: build/mutation/report.json.
 from __future__ import annotations
 
 import argparse
+import fcntl
 import json
 import os
 import random
@@ -327,6 +328,12 @@ def main(argv: list[str] | None = None) -> int:
     signal.signal(signal.SIGTERM, lambda *_: sys.exit(143))  # SIGTERM too puts the mutated file back
     survivors = load_survivors(SURVIVORS)
     WORK.mkdir(parents=True, exist_ok=True)
+    lock = (WORK / ".lock").open("w")  # one run at a time owns build/mutation/tree
+    try:
+        fcntl.flock(lock, fcntl.LOCK_EX | fcntl.LOCK_NB)
+    except BlockingIOError:
+        print("auto_mutate: another run holds build/mutation/.lock; waiting for it", file=sys.stderr, flush=True)
+        fcntl.flock(lock, fcntl.LOCK_EX)
     t0 = time.monotonic()
     rig = Rig(args.jobs, {m.file for m in mutants})
     results = []
