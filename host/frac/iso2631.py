@@ -30,7 +30,6 @@ from dataclasses import dataclass
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
-from scipy import linalg, signal
 
 FloatArray = NDArray[np.float64]
 
@@ -102,6 +101,8 @@ def weighting_state_space(params: WeightingParameters = WK) -> tuple[FloatArray,
     so the 100 Hz and 0.4 Hz sections sit in one well-scaled matrix; the frequency response
     ``C (sI − A)⁻¹ B + D`` equals :func:`weighting_response`.
     """
+    from scipy import linalg, signal
+
     a, b, c, d = np.zeros((0, 0)), np.zeros((0, 1)), np.zeros((1, 0)), np.ones((1, 1))
     for num, den, _ in _analogue_sections(params):
         sa, sb, sc, sd = signal.tf2ss(np.trim_zeros(np.asarray(num), "f"), den)
@@ -114,12 +115,19 @@ def weighting_state_space(params: WeightingParameters = WK) -> tuple[FloatArray,
     return a * (1.0 / scale)[:, None] * scale[None, :], b / scale[:, None], c * scale[None, :], d
 
 
-def weighting_sos(fs_hz: float, params: WeightingParameters = WK) -> FloatArray:
-    """Digital second-order sections (scipy ``sos`` layout, 4 rows) of the weighting at ``fs_hz``."""
+def check_sample_rate(fs_hz: float, params: WeightingParameters = WK) -> None:
+    """Raise :class:`WeightingError` unless the weighting can run at ``fs_hz`` (>= 5 f2, module docstring)."""
     if not math.isfinite(fs_hz) or fs_hz < 5.0 * params.f2_hz:
         raise WeightingError(
             f"{params.name} weighting needs a sample rate >= {5.0 * params.f2_hz:g} Hz, got {fs_hz:g} Hz"
         )
+
+
+def weighting_sos(fs_hz: float, params: WeightingParameters = WK) -> FloatArray:
+    """Digital second-order sections (scipy ``sos`` layout, 4 rows) of the weighting at ``fs_hz``."""
+    from scipy import signal
+
+    check_sample_rate(fs_hz, params)
     rows = []
     for b, a, f_warp in _analogue_sections(params):
         fs_warped = math.pi * f_warp / math.tan(math.pi * f_warp / fs_hz)
@@ -134,6 +142,8 @@ def apply_weighting(acc: ArrayLike, fs_hz: float, params: WeightingParameters = 
     x = np.asarray(acc, dtype=np.float64)
     if x.ndim not in (1, 2) or x.shape[0] < 2:
         raise WeightingError(f"acceleration must be (T,) or (T, k) with T >= 2, got shape {x.shape}")
+    from scipy import signal
+
     return np.asarray(signal.sosfilt(weighting_sos(fs_hz, params), x, axis=0))
 
 

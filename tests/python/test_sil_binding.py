@@ -9,6 +9,7 @@ outside the sensor ranges (full int16).
 from __future__ import annotations
 
 import copy
+import dataclasses
 import json
 import re
 import subprocess
@@ -199,14 +200,18 @@ def test_codegen_check_names_a_stale_file(monkeypatch, capsys):
 
 
 def test_unrepresentable_calibration_values_raise_one_line_errors():
+    # built in memory past the loader (which refuses all four at load, tests/python/test_calibration.py):
+    # law_constants keeps its own checks for API callers
+    force = lambda f: dataclasses.replace(CAL, actuator=dataclasses.replace(CAL.actuator, force_limit_n=f))  # noqa: E731
+    gains = lambda **kw: dataclasses.replace(CAL, frac=dataclasses.replace(CAL.frac, **kw))  # noqa: E731
     with pytest.raises(FirmwareParamError, match="force_limit_n"):
-        law_constants(_cal_with(actuator__force_limit_n=4000.5))
+        law_constants(force(4000.5))
     with pytest.raises(FirmwareParamError, match="force_limit_n"):
-        law_constants(_cal_with(actuator__force_limit_n=5000.0))
+        law_constants(force(5000.0))
     with pytest.raises(FirmwareParamError, match="reference_time_constant_s"):
-        law_constants(_cal_with(frac__reference_time_constant_s=0.005))  # 1/tau = 200 > Q8.24
+        law_constants(gains(reference_time_constant_s=0.005))  # 1/tau = 200 > Q8.24
     with pytest.raises(FirmwareParamError, match="eps_p") as info:
-        law_constants(_cal_with(frac__eps_p=1.5))
+        law_constants(gains(eps_p=1.5))
     assert "\n" not in str(info.value)
 
 

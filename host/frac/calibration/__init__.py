@@ -1,20 +1,24 @@
 """The calibration file: vehicle, actuator, timing, sensor and controller parameters.
 
 One TOML file (``default.toml`` beside this module, or a user's copy) is the single
-source of these facts. Python reads it here; ``tools/gen_calibration.py`` turns the
+source of these facts. Python reads it here; ``python -m frac.codegen`` turns the
 same file into ``firmware/generated/frac_calibration.h``.
 
 Every error in the file is reported as one :class:`CalibrationError` whose message
-names the key and what is wrong with it.
+names the key, its value and the allowed range. The checks are made once, here, at load:
+each value against its row of the plausibility table (:mod:`frac.calibration.limits`), then
+the checks of every consumer (plant, metrics, float law, fixed-point parameters and tables:
+:mod:`frac.calibration.consumers`). A file that loads runs in every command (docs/calibration.md).
 """
 
 from __future__ import annotations
 
-import math
 import tomllib
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
+
+from frac.calibration.limits import limit
 
 DEFAULT_CALIBRATION_PATH = Path(__file__).with_name("default.toml")
 SCHEMA_VERSION = 1
@@ -204,40 +208,54 @@ class _Table:
             raise CalibrationError(f"'{self._key(name)}' must be a table")
         return _Table(value, self._key(name))
 
-    def number(self, name: str, *, positive: bool = False, non_negative: bool = False) -> float:
-        value = self.raw(name)
+    def _checked(self, key: str, value: object, row_key: str | None = None) -> float:
+        """``value`` as a float after the type check and the plausibility row of ``row_key`` (default ``key``)."""
         if isinstance(value, bool) or not isinstance(value, (int, float)):
-            raise CalibrationError(f"'{self._key(name)}' must be a number, got {value!r}")
-        value = float(value)
-        if not math.isfinite(value):
-            raise CalibrationError(f"'{self._key(name)}' must be finite, got {value!r}")
-        if positive and value <= 0.0:
-            raise CalibrationError(f"'{self._key(name)}' must be > 0, got {value!r}")
-        if non_negative and value < 0.0:
-            raise CalibrationError(f"'{self._key(name)}' must be >= 0, got {value!r}")
+            raise CalibrationError(f"'{key}' must be a number, got {_show(value)}")
+        number = float(value)
+        problem = limit(row_key or key).violation(key, number)
+        if problem is not None:
+            raise CalibrationError(problem)
+        return number
+
+    def number(self, name: str) -> float:
+        """A number within its row of :data:`frac.calibration.limits.LIMITS`."""
+        return self._checked(self._key(name), self.raw(name))
+
+    def integer(self, name: str) -> int:
+        """A TOML integer within its row of the table."""
+        key = self._key(name)
+        value = self.raw(name)
+        if isinstance(value, bool) or not isinstance(value, int):
+            raise CalibrationError(f"'{key}' must be an integer, got {_show(value)}")
+        if not -(2**53) <= value <= 2**53:
+            raise CalibrationError(f"'{key}' = {value} is outside the allowed range {_range_text(key)}")
+        self._checked(key, value)
         return value
 
-    def corners(self, name: str, *, positive: bool = True) -> tuple[float, float, float, float]:
+    def corners(self, name: str) -> tuple[float, float, float, float]:
+        """Four numbers (FL, FR, RL, RR), each within the key's row."""
+        key = self._key(name)
         value = self.raw(name)
         if not isinstance(value, list) or len(value) != 4:
-            raise CalibrationError(f"'{self._key(name)}' must be a list of 4 numbers (FL, FR, RL, RR)")
-        out = []
-        for i, item in enumerate(value):
-            if isinstance(item, bool) or not isinstance(item, (int, float)) or not math.isfinite(item):
-                raise CalibrationError(f"'{self._key(name)}[{i}]' must be a finite number, got {item!r}")
-            if positive and item <= 0.0:
-                raise CalibrationError(f"'{self._key(name)}[{i}]' must be > 0, got {item!r}")
-            out.append(float(item))
+            raise CalibrationError(f"'{key}' must be a list of 4 numbers (FL, FR, RL, RR), got {_show(value)}")
+        out = [self._checked(f"{key}[{i}]", item, key) for i, item in enumerate(value)]
         return (out[0], out[1], out[2], out[3])
 
     def corners_or(
         self, name: str, keyword: str, default: tuple[float, float, float, float]
     ) -> tuple[float, float, float, float]:
+        """``keyword`` (the values ``default``, derived from other keys) or four numbers; both within the row."""
+        key = self._key(name)
         value = self.raw(name)
         if value == keyword:
+            for i, item in enumerate(default):
+                problem = limit(key).violation(f"{key}[{i}]", item)
+                if problem is not None:
+                    raise CalibrationError(f"{problem}; \"{keyword}\" gives these values: set them explicitly")
             return default
         if isinstance(value, str):
-            raise CalibrationError(f"'{self._key(name)}' must be \"{keyword}\" or a list of 4 numbers, got {value!r}")
+            raise CalibrationError(f"'{key}' must be \"{keyword}\" or a list of 4 numbers, got {value!r}")
         return self.corners(name)
 
     def triangles(self, name: str) -> dict[str, Triangle]:
@@ -247,13 +265,9 @@ class _Table:
         out: dict[str, Triangle] = {}
         for set_name, value in sets.data.items():
             key = f"{sets.path}.{set_name}"
-            if (
-                not isinstance(value, list)
-                or len(value) != 3
-                or not all(isinstance(v, (int, float)) and not isinstance(v, bool) and math.isfinite(v) for v in value)
-            ):
-                raise CalibrationError(f"'{key}' must be a triangle [left, peak, right] of 3 numbers")
-            left, peak, right = (float(v) for v in value)
+            if not isinstance(value, list) or len(value) != 3:
+                raise CalibrationError(f"'{key}' must be a triangle [left, peak, right], got {_show(value)}")
+            left, peak, right = (self._checked(f"{key}[{i}]", v, f"{sets.path}.*") for i, v in enumerate(value))
             if not left <= peak <= right or left == right:
                 raise CalibrationError(f"'{key}' must satisfy left <= peak <= right and left < right, got {value}")
             out[set_name] = (left, peak, right)
@@ -266,24 +280,33 @@ class _Table:
             raise CalibrationError(f"unknown key '{self._key(unknown[0])}'")
 
 
+def _show(value: object) -> str:
+    """A value for an error message: repr, cut to one short line."""
+    text = repr(value)
+    return text if len(text) <= 60 else text[:57] + "..."
+
+
+def _range_text(key: str) -> str:
+    lo, hi = limit(key).range()
+    return f"{lo:g} .. {hi:g} {limit(key).unit}".rstrip()
+
+
 def _parse_vehicle(t: _Table) -> Vehicle:
     v = Vehicle(
-        sprung_mass_kg=t.number("sprung_mass_kg", positive=True),
-        pitch_inertia_kg_m2=t.number("pitch_inertia_kg_m2", positive=True),
-        roll_inertia_kg_m2=t.number("roll_inertia_kg_m2", positive=True),
+        sprung_mass_kg=t.number("sprung_mass_kg"),
+        pitch_inertia_kg_m2=t.number("pitch_inertia_kg_m2"),
+        roll_inertia_kg_m2=t.number("roll_inertia_kg_m2"),
         unsprung_mass_kg=t.corners("unsprung_mass_kg"),
-        damping_n_s_per_m=t.corners("damping_n_s_per_m", positive=False),
+        damping_n_s_per_m=t.corners("damping_n_s_per_m"),
         stiffness_n_per_m=t.corners("stiffness_n_per_m"),
         tyre_stiffness_n_per_m=t.corners("tyre_stiffness_n_per_m"),
-        cg_to_front_axle_m=t.number("cg_to_front_axle_m", positive=True),
-        cg_to_rear_axle_m=t.number("cg_to_rear_axle_m", positive=True),
-        cg_to_left_side_m=t.number("cg_to_left_side_m", positive=True),
-        cg_to_right_side_m=t.number("cg_to_right_side_m", positive=True),
-        speed_m_per_s=t.number("speed_m_per_s", positive=True),
-        gravity_m_per_s2=t.number("gravity_m_per_s2", positive=True),
+        cg_to_front_axle_m=t.number("cg_to_front_axle_m"),
+        cg_to_rear_axle_m=t.number("cg_to_rear_axle_m"),
+        cg_to_left_side_m=t.number("cg_to_left_side_m"),
+        cg_to_right_side_m=t.number("cg_to_right_side_m"),
+        speed_m_per_s=t.number("speed_m_per_s"),
+        gravity_m_per_s2=t.number("gravity_m_per_s2"),
     )
-    if any(c < 0 for c in v.damping_n_s_per_m):
-        raise CalibrationError("'vehicle.damping_n_s_per_m' must be >= 0 at every corner")
     t.check_unknown()
     return v
 
@@ -301,7 +324,7 @@ def _parse_schedule(t: _Table) -> FuzzySchedule:
             raise CalibrationError(f"'{t.path}.rules' has no rule for input set '{name}'")
         pair = rules_raw[name]
         if not isinstance(pair, list) or len(pair) != 2 or not all(isinstance(p, str) for p in pair):
-            raise CalibrationError(f"'{t.path}.rules.{name}' must be [lambda set, K_D set]")
+            raise CalibrationError(f"'{t.path}.rules.{name}' must be [lambda set, K_D set], got {_show(pair)}")
         lam, kd = pair
         if lam not in lambda_sets:
             raise CalibrationError(f"'{t.path}.rules.{name}' names unknown lambda set '{lam}'")
@@ -313,9 +336,9 @@ def _parse_schedule(t: _Table) -> FuzzySchedule:
         raise CalibrationError(f"'{t.path}.rules.{extra[0]}' names an unknown input set")
     _check_input_partition(input_sets, f"{t.path}.input_sets")
     sched = FuzzySchedule(
-        SF1_per_s=t.number("SF1_per_s", positive=True),
-        SF2_KD=t.number("SF2_KD", positive=True),
-        SF2_lambda=t.number("SF2_lambda", positive=True),
+        SF1_per_s=t.number("SF1_per_s"),
+        SF2_KD=t.number("SF2_KD"),
+        SF2_lambda=t.number("SF2_lambda"),
         input_sets=input_sets,
         lambda_sets=lambda_sets,
         kd_sets=kd_sets,
@@ -344,26 +367,27 @@ def _triangle_membership(x: float, tri: Triangle) -> float:
 
 def _parse_frac(t: _Table, vehicle: Vehicle) -> FracGains:
     gains = FracGains(
-        reference_time_constant_s=t.number("reference_time_constant_s", positive=True),
-        eps_d=t.number("eps_d", positive=True),
-        eps_p=t.number("eps_p", positive=True),
-        alpha1=t.number("alpha1", non_negative=True),
-        gamma=t.number("gamma", positive=True),
+        reference_time_constant_s=t.number("reference_time_constant_s"),
+        eps_d=t.number("eps_d"),
+        eps_p=t.number("eps_p"),
+        alpha1=t.number("alpha1"),
+        gamma=t.number("gamma"),
         psi=t.number("psi"),
-        B1=t.number("B1", non_negative=True),
-        rho_hat_initial=t.number("rho_hat_initial", non_negative=True),
-        rho_hat_max=t.number("rho_hat_max", non_negative=True),
-        rho_hat_leakage_per_s=t.number("rho_hat_leakage_per_s", non_negative=True),
-        sigma_integral_max_m=t.number("sigma_integral_max_m", positive=True),
+        B1=t.number("B1"),
+        rho_hat_initial=t.number("rho_hat_initial"),
+        rho_hat_max=t.number("rho_hat_max"),
+        rho_hat_leakage_per_s=t.number("rho_hat_leakage_per_s"),
+        sigma_integral_max_m=t.number("sigma_integral_max_m"),
         nominal_stiffness_n_per_m=t.corners_or("nominal_stiffness_n_per_m", "vehicle", vehicle.stiffness_n_per_m),
         nominal_damping_n_s_per_m=t.corners_or("nominal_damping_n_s_per_m", "vehicle", vehicle.damping_n_s_per_m),
         nominal_mass_kg=t.corners_or("nominal_mass_kg", "static-share", vehicle.static_sprung_share_kg()),
-        constant_kd_n_s_per_m=t.number("constant_kd_n_s_per_m", positive=True),
-        constant_lambda_per_s=t.number("constant_lambda_per_s", positive=True),
+        constant_kd_n_s_per_m=t.number("constant_kd_n_s_per_m"),
+        constant_lambda_per_s=t.number("constant_lambda_per_s"),
         schedule=_parse_schedule(t.table("schedule")),
     )
     if gains.rho_hat_initial > gains.rho_hat_max:
-        raise CalibrationError("'frac.rho_hat_initial' must not exceed 'frac.rho_hat_max'")
+        raise CalibrationError(f"'frac.rho_hat_initial' = {gains.rho_hat_initial:g} must not exceed "
+                               f"'frac.rho_hat_max' = {gains.rho_hat_max:g}")  # fmt: skip
     t.check_unknown()
     return gains
 
@@ -380,14 +404,16 @@ def _parse_flc(t: _Table) -> FlcParams:
         if not isinstance(row, list) or len(row) != n:
             raise CalibrationError(f"'{t.path}.rules[{i}]' must have {n} entries")
         for j, name in enumerate(row):
+            if not isinstance(name, str):
+                raise CalibrationError(f"'{t.path}.rules[{i}][{j}]' must name an output set, got {_show(name)}")
             if name not in output_sets:
                 raise CalibrationError(f"'{t.path}.rules[{i}][{j}]' names unknown output set {name!r}")
         rows.append(tuple(row))
     _check_input_partition(input_sets, f"{t.path}.input_sets")
     flc = FlcParams(
-        error_range_m=t.number("error_range_m", positive=True),
-        error_rate_range_m_per_s=t.number("error_rate_range_m_per_s", positive=True),
-        force_range_n=t.number("force_range_n", positive=True),
+        error_range_m=t.number("error_range_m"),
+        error_rate_range_m_per_s=t.number("error_rate_range_m_per_s"),
+        force_range_n=t.number("force_range_n"),
         rules=tuple(rows),
         input_sets=input_sets,
         output_sets=output_sets,
@@ -396,53 +422,76 @@ def _parse_flc(t: _Table) -> FlcParams:
     return flc
 
 
-def parse_calibration(data: dict[str, Any], source: str = "<dict>") -> Calibration:
-    """Validate a decoded TOML document and build a :class:`Calibration`."""
+def parse_calibration(data: dict[str, Any], source: str = "<dict>", *, check_consumers: bool = True) -> Calibration:
+    """Validate a decoded TOML document and build a :class:`Calibration`.
+
+    Every value is checked against its row of :data:`~frac.calibration.limits.LIMITS` as it is
+    read; then (``check_consumers``) every consumer's own check runs once
+    (:mod:`frac.calibration.consumers`), so a calibration that passes runs in every command.
+    """
     root = _Table(data, "")
     version = root.raw("schema_version")
-    if version != SCHEMA_VERSION:
+    if isinstance(version, bool) or version != SCHEMA_VERSION:
         raise CalibrationError(f"'schema_version' must be {SCHEMA_VERSION}, got {version!r}")
     vehicle = _parse_vehicle(root.table("vehicle"))
     act_t = root.table("actuator")
-    actuator = Actuator(force_limit_n=act_t.number("force_limit_n", positive=True))
+    actuator = Actuator(force_limit_n=act_t.number("force_limit_n"))
     act_t.check_unknown()
     tim_t = root.table("timing")
-    rate = tim_t.number("control_rate_hz", positive=True)
-    sub = tim_t.raw("plant_substeps")
-    if isinstance(sub, bool) or not isinstance(sub, int) or sub < 1:
-        raise CalibrationError(f"'timing.plant_substeps' must be an integer >= 1, got {sub!r}")
-    timing = Timing(control_rate_hz=rate, plant_substeps=sub)
+    timing = Timing(control_rate_hz=tim_t.number("control_rate_hz"), plant_substeps=tim_t.integer("plant_substeps"))
     tim_t.check_unknown()
     sen_t = root.table("sensors")
     sensors = SensorRanges(
-        deflection_range_m=sen_t.number("deflection_range_m", positive=True),
-        deflection_rate_range_m_per_s=sen_t.number("deflection_rate_range_m_per_s", positive=True),
-        velocity_range_m_per_s=sen_t.number("velocity_range_m_per_s", positive=True),
+        deflection_range_m=sen_t.number("deflection_range_m"),
+        deflection_rate_range_m_per_s=sen_t.number("deflection_rate_range_m_per_s"),
+        velocity_range_m_per_s=sen_t.number("velocity_range_m_per_s"),
     )
     sen_t.check_unknown()
     frac = _parse_frac(root.table("frac"), vehicle)
     flc = _parse_flc(root.table("flc"))
     pid_t = root.table("pid")
     pid = PidParams(
-        kp_n_per_m=pid_t.number("kp_n_per_m", non_negative=True),
-        ki_n_per_m_s=pid_t.number("ki_n_per_m_s", non_negative=True),
-        kd_n_s_per_m=pid_t.number("kd_n_s_per_m", non_negative=True),
-        integral_limit_m_s=pid_t.number("integral_limit_m_s", positive=True),
+        kp_n_per_m=pid_t.number("kp_n_per_m"),
+        ki_n_per_m_s=pid_t.number("ki_n_per_m_s"),
+        kd_n_s_per_m=pid_t.number("kd_n_s_per_m"),
+        integral_limit_m_s=pid_t.number("integral_limit_m_s"),
     )
     pid_t.check_unknown()
     root.check_unknown()
-    return Calibration(vehicle, actuator, timing, sensors, frac, flc, pid, source=source)
+    cal = Calibration(vehicle, actuator, timing, sensors, frac, flc, pid, source=source)
+    if check_consumers:
+        from frac.calibration.consumers import check_consumers as run_consumer_checks
+
+        run_consumer_checks(cal)
+    return cal
+
+
+#: largest calibration file read, bytes (the default is 6 kB)
+MAX_FILE_BYTES = 1 << 20
 
 
 def load_calibration(path: str | Path | None = None) -> Calibration:
-    """Load and validate a calibration TOML file (the packaged default when ``path`` is None)."""
+    """Load and validate a calibration TOML file (the packaged default when ``path`` is None).
+
+    UTF-8 text, with or without a byte-order mark. Every problem is one :class:`CalibrationError`
+    line starting with the file name.
+    """
     p = Path(path) if path is not None else DEFAULT_CALIBRATION_PATH
     try:
-        text = p.read_text(encoding="utf-8")
+        with p.open("rb") as fh:
+            raw = fh.read(MAX_FILE_BYTES + 1)
     except FileNotFoundError:
         raise CalibrationError(f"calibration file not found: {p}") from None
     except OSError as exc:
-        raise CalibrationError(f"cannot read calibration file {p}: {exc.strerror}") from None
+        raise CalibrationError(f"cannot read calibration file {p}: {exc.strerror or exc}") from None
+    if len(raw) > MAX_FILE_BYTES:
+        raise CalibrationError(f"{p}: larger than {MAX_FILE_BYTES >> 10} KiB: not a calibration file")
+    try:
+        text = raw.decode("utf-8-sig")  # a byte-order mark (some Windows editors write one) is not content
+    except UnicodeDecodeError as exc:
+        raise CalibrationError(
+            f"{p}: not UTF-8 text (byte 0x{raw[exc.start]:02x} at offset {exc.start}): save it as UTF-8"
+        ) from None
     try:
         data = tomllib.loads(text)
     except tomllib.TOMLDecodeError as exc:

@@ -9,6 +9,8 @@
 * firmware/ports/cortex-m/suites/frac_target_vectors.{c,h}
                                                 closed-loop float runs of the default calibration
                                                 (frac.codegen.target_vectors: on-target law vectors)
+* docs/calibration.md (the plausibility table)  from frac.calibration.limits and the default calibration
+                                                (frac.codegen.calibration_doc)
 
 ``python -m frac.codegen --check`` regenerates everything in memory (the codec in a temporary
 directory) and exits 1 with one line naming the stale files; nothing is written.
@@ -22,7 +24,15 @@ import tempfile
 from pathlib import Path
 
 from frac.calibration import CalibrationError, load_calibration
-from frac.codegen import REPO_ROOT, calibration_header, codec, codec_vectors, fam_tables, target_vectors
+from frac.codegen import (
+    REPO_ROOT,
+    calibration_doc,
+    calibration_header,
+    codec,
+    codec_vectors,
+    fam_tables,
+    target_vectors,
+)
 
 
 def _relative(path: Path) -> str:
@@ -43,6 +53,7 @@ def all_outputs() -> dict[Path, str]:
     files.update(fam_tables.outputs(cal))
     files.update(calibration_header.outputs(cal))
     files.update(target_vectors.outputs(cal))
+    files.update(calibration_doc.outputs())
     return files
 
 
@@ -53,7 +64,8 @@ def main(argv: list[str] | None = None) -> int:
     args = parser.parse_args(argv)
     try:
         files = all_outputs()
-    except (codec.CodecGenerationError, calibration_header.FirmwareParamError, CalibrationError) as exc:
+    except (codec.CodecGenerationError, calibration_header.FirmwareParamError, CalibrationError,
+            calibration_doc.CalibrationDocError) as exc:  # fmt: skip
         print(f"python -m frac.codegen: {exc}", file=sys.stderr)
         return 1
     if args.check:

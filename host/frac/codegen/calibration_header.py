@@ -222,12 +222,19 @@ def law_constants(cal: Calibration) -> LawConstants:
     if gamma_q <= 0:
         raise FirmwareParamError(f"frac.gamma = {g.gamma:g} is below the Q16.16 resolution")
     if g.gamma * g.sigma_integral_max_m >= 32768.0:
-        raise FirmwareParamError("frac.gamma * frac.sigma_integral_max_m must be < 32768 (exp argument, Q16.16)")
+        product = g.gamma * g.sigma_integral_max_m
+        raise FirmwareParamError(f"frac.gamma * frac.sigma_integral_max_m = {product:g} must be < 32768 "
+                                 "(exp argument, Q16.16)")  # fmt: skip
     eps_d = _fixed32("frac.eps_d", g.eps_d, F["FRAC_F_SIGMA"])
     if eps_d <= 0:
         raise FirmwareParamError(f"frac.eps_d = {g.eps_d:g} is below the Q6.26 resolution")
+    beta = _fixed32(f"beta = 1 - exp(-T/tau0) (T = {T:g} s, frac.reference_time_constant_s = {tau:g} s)",
+                    filter_coefficient(T, tau), F["FRAC_F_BETA"])  # fmt: skip
+    if beta <= 0:
+        raise FirmwareParamError(f"frac.reference_time_constant_s = {tau:g} s is too long for T = {T:g} s: "
+                                 "beta = 1 - exp(-T/tau0) is below the Q1.31 resolution")  # fmt: skip
     constants = LawConstants(
-        beta=_fixed32("beta (from T and frac.reference_time_constant_s)", filter_coefficient(T, tau), F["FRAC_F_BETA"]),
+        beta=beta,
         tau=_fixed32("frac.reference_time_constant_s", tau, F["FRAC_F_XT"]),
         inv_tau=_fixed32("1/frac.reference_time_constant_s", 1.0 / tau, F["FRAC_F_ACC"]),
         sf1=_fixed32("frac.schedule.SF1_per_s", g.schedule.SF1_per_s, F["FRAC_F_N"], lo=0.0),
@@ -240,7 +247,9 @@ def law_constants(cal: Calibration) -> LawConstants:
         t_alpha1=t_alpha1,
         t_leak=t_leak,
         gamma=gamma_q,
-        psi2_over_gamma=_fixed32("frac.psi^2/frac.gamma", g.psi * g.psi / g.gamma, F["FRAC_F_N"]),
+        psi2_over_gamma=_fixed32(
+            f"frac.psi^2/frac.gamma (psi = {g.psi:g}, gamma = {g.gamma:g})", g.psi * g.psi / g.gamma, F["FRAC_F_N"]
+        ),
         b1=_fixed32("frac.B1", g.B1, F["FRAC_F_N"]),
         rho_hat_initial=_fixed32("frac.rho_hat_initial", g.rho_hat_initial, F["FRAC_F_SIGMA"], lo=0.0),
         rho_hat_max=_fixed32("frac.rho_hat_max", g.rho_hat_max, F["FRAC_F_SIGMA"], lo=0.0),

@@ -63,10 +63,13 @@ def fam_tables(cal: Calibration) -> FamTables:
             raise FirmwareParamError(f"frac.schedule: no rule fires at z = {z:g}; the input sets must cover [-1, 1]")
         lam.append(to_fixed(lam_z, LAMBDA_BITS))
         kd.append(to_fixed(kd_z, KD_BITS))
-    for name, values, bits in (("lambda", lam, LAMBDA_BITS), ("K_D", kd, KD_BITS)):
+    for name, values, bits, sets, scale in (("lambda", lam, LAMBDA_BITS, "lambda_sets", "SF2_lambda"),
+                                            ("K_D", kd, KD_BITS, "kd_sets", "SF2_KD")):  # fmt: skip
         if min(values) < 0 or max(values) > 2**31 - 1:
+            worst = max(values, key=abs) / 2.0**bits
             raise FirmwareParamError(
-                f"frac.schedule: {name} table outside {qname(bits)} (0 <= x < {2.0 ** (31 - bits):g})"
+                f"frac.schedule.{sets} x frac.schedule.{scale} gives {name} = {worst:g}, outside {qname(bits)} "
+                f"of the fixed-point law (0 <= {name} < {2.0 ** (31 - bits):g})"
             )
     return FamTables(tuple(lam), tuple(kd))
 
