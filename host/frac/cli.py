@@ -1,25 +1,44 @@
 """The ``frac`` command: simulate, compare and inspect the FRAC active suspension.
 
-Every sub-command has its own ``--help``. Errors in options, files or the calibration are
-reported as one line ``frac: error: ...`` with exit status 2; results already written stay.
+Every sub-command has its own ``--help``. Exit status (:data:`EXIT_CODES`): 0 done; 1 ``frac
+compare`` found a difference above ``--tolerance``; 2 bad input (options, files, calibration, a
+run beyond the resource limits): one line ``frac: error: ...``; 70 an internal error (a bug):
+one line asking to report it, the trace with ``--debug``; 130 interrupted by SIGINT or SIGTERM,
+what was done kept and marked ``interrupted`` in the folder's run.json. No command prints a
+traceback otherwise. Results folders: :mod:`frac.results_dir` (docs/results.md).
 """
 
 from __future__ import annotations
 
 import argparse
 import json
+import math
 import sys
 import threading
 import time
+import traceback
+import typing
 import warnings
 from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
 
-from frac import FracDeprecationWarning, __version__
+from frac import FracDeprecationWarning, __version__, interrupts
 from frac.calibration import DEFAULT_CALIBRATION_PATH, Calibration, CalibrationError, load_calibration
 
+EXIT_OK = 0
+EXIT_DIFFERENCE = 1
 EXIT_USAGE = 2
+EXIT_INTERNAL = 70  # sysexits EX_SOFTWARE
+EXIT_INTERRUPTED = 130  # 128 + SIGINT, the shell's convention; SIGTERM gives the same
+#: every exit status of ``frac`` and what it means (README, docs/results.md, the fuzz test)
+EXIT_CODES = {
+    EXIT_OK: "done",
+    EXIT_DIFFERENCE: "frac compare: a difference above --tolerance",
+    EXIT_USAGE: "bad input (options, files, calibration, resource limits): one line 'frac: error: ...'",
+    EXIT_INTERNAL: "internal error (a bug): one line 'frac: internal error: ...'; --debug shows the trace",
+    EXIT_INTERRUPTED: "interrupted by SIGINT or SIGTERM; results so far kept and marked 'interrupted'",
+}
 
 DEFAULT_COMPARISON = ("passive", "flc", "pid", "frac")
 
@@ -28,17 +47,30 @@ class CliError(Exception):
     """A problem to report in one line and exit with status 2."""
 
 
+class _Parser(argparse.ArgumentParser):
+    """argparse with its errors on one line (``frac simulate: error: ... (see 'frac simulate --help')``), exit 2."""
+
+    def error(self, message: str) -> typing.NoReturn:
+        text = " ".join(message.split())
+        self.exit(EXIT_USAGE, f"{self.prog}: error: {text} (see '{self.prog} --help')\n")
+
+
 def _user_errors() -> tuple[type[BaseException], ...]:
+    from frac.can_contract import CanContractError
     from frac.controllers import ControllerError
     from frac.frf.estimators import FrfError
     from frac.frontier.errors import FrontierError
+    from frac.hil.errors import HilError
     from frac.metrics import MetricsError
     from frac.plant import PlantError
+    from frac.resources import ResourceLimitError
+    from frac.results_dir import ResultsDirError
     from frac.road import RoadError
+    from frac.sil.library import SilError
     from frac.simulate import SimulationError
 
     return (CliError, CalibrationError, ControllerError, RoadError, SimulationError, PlantError, MetricsError, FrfError,
-            FrontierError)  # fmt: skip
+            FrontierError, HilError, SilError, ResourceLimitError, ResultsDirError, CanContractError)  # fmt: skip
 
 
 # ---------------------------------------------------------------------------
@@ -168,12 +200,52 @@ def _progress(label: str, quiet: bool):
     return None if quiet else stderr_progress(label)
 
 
-def _prepare_out(path: Path) -> Path:
-    try:
-        path.mkdir(parents=True, exist_ok=True)
-    except OSError as exc:
-        raise CliError(f"cannot create output folder {path}: {exc.strerror}") from None
-    return path
+def _finite(value: float, option: str, *, lo: float = 0.0, hi: float = math.inf, low_ok: bool = False) -> float:
+    """``value`` of ``option`` if finite and in (lo, hi] (``low_ok``: [lo, hi]); else one-line CliError."""
+    if not (math.isfinite(value) and (lo <= value if low_ok else lo < value) and value <= hi):
+        low = "[" if low_ok else "("
+        raise CliError(f"{option} must be a finite number in {low}{lo:g}, {hi:g}], got {value}")
+    return value
+
+
+def add_results_options(p: argparse.ArgumentParser) -> None:
+    """--overwrite, --max-memory-gb and --max-hours: every command that writes a results folder."""
+    from frac.resources import DEFAULT_MAX_HOURS, DEFAULT_MEMORY_FRACTION
+
+    g = p.add_argument_group("results folder and resources (docs/results.md)")
+    g.add_argument("--overwrite", action="store_true",
+                   help="replace the run in a non-empty output folder: deletes only the files its run.json lists "
+                        "(without it a non-empty folder is refused: one folder holds one run)")  # fmt: skip
+    g.add_argument("--max-memory-gb", type=float, metavar="GB",
+                   help=f"memory a run may hold, GB (default: {DEFAULT_MEMORY_FRACTION * 100:.0f}%% of this machine's "
+                        "RAM); a longer recording streams to disk in the output folder, beyond that the run is "
+                        "refused")  # fmt: skip
+    g.add_argument("--max-hours", type=float, metavar="H",
+                   help=f"refuse a run estimated to take longer, hours (default {DEFAULT_MAX_HOURS:g})")
+
+
+def limits_of(args: argparse.Namespace, spill_dir: Path | None = None) -> Any:
+    """The :class:`frac.resources.Limits` of --max-memory-gb / --max-hours."""
+    from frac.resources import Limits
+
+    return Limits.from_options(args.max_memory_gb, args.max_hours, spill_dir)
+
+
+def results_dir(args: argparse.Namespace, command: str, calibrations: Sequence[str | Path]) -> Any:
+    """The :class:`frac.results_dir.ResultsDir` of ``--out`` (claim it with ``with``, after every check)."""
+    from frac.results_dir import ResultsDir
+
+    rd = ResultsDir(args.out, command, overwrite=args.overwrite, calibrations=calibrations,
+                    argv=["frac", *args.argv])  # fmt: skip
+    args.results = rd
+    return rd
+
+
+def _note_plan(need: Any, mode: str) -> None:
+    from frac.resources import describe_plan
+
+    if mode == "disk" or need.seconds > 60:
+        print(f"frac: note: {describe_plan(need, mode)}", file=sys.stderr)
 
 
 # ---------------------------------------------------------------------------
@@ -181,38 +253,50 @@ def _prepare_out(path: Path) -> Path:
 
 
 def _cmd_simulate(args: argparse.Namespace) -> int:
-    from frac.report import plot_simulation, write_metrics_json, write_time_series
-    from frac.simulate import simulate
+    from dataclasses import replace
+
+    from frac.report import metrics_table, plot_simulation, write_metrics_json, write_time_series
+    from frac.resources import plan, scaled
+    from frac.simulate import ALL_SIGNALS, estimate_simulation, simulate
 
     cal = _load(args)
     controllers = _controllers(args.controller)
     road, duration = _road_and_duration(args, cal)
     imperfections = _imperfections(args)
-    out_dir = _prepare_out(args.out)
+    limits = limits_of(args, spill_dir=args.out)
+    one = estimate_simulation(cal, duration, 1, 1, ALL_SIGNALS, True)
+    need = scaled(one, len(controllers), f"{len(controllers)} simulation(s) of {duration:g} s")
+    mode = plan(need, limits)  # every controller's recording is kept for the plots: they share the memory
     settings = {
         "road": road.describe(),
         "duration_s": duration,
         "calibration": cal.source,
         "control_rate_hz": cal.timing.control_rate_hz,
         "imperfections": repr(imperfections) if imperfections else "none",
+        "controllers_requested": controllers,
         "frac_version": __version__,
     }
-    print(f"road {road.describe()}, {duration:g} s, controllers: {', '.join(controllers)}", file=sys.stderr)
-    results = []
-    metrics: dict[str, dict[str, float]] = {}
-    for name in controllers:
-        t0 = time.perf_counter()
-        result = simulate(cal, name, road, duration, imperfections=imperfections, progress=_progress(name, args.quiet))
-        wall = time.perf_counter() - t0
-        results.append(result)
-        metrics[name] = result.metrics()
-        write_time_series(result, out_dir / f"timeseries_{name}", args.format)
-        write_metrics_json(metrics, out_dir / "metrics.json", settings)  # rewritten after each run: nothing is lost
-        if not args.quiet:
-            print(f"  {name}: {duration / wall:.0f}x real time", file=sys.stderr)
-    written = [] if args.no_plots else plot_simulation(results, out_dir)
-    from frac.report import metrics_table
-
+    with results_dir(args, "simulate", [cal.source]) as rd:
+        out_dir = rd.path
+        share = replace(limits, max_memory_bytes=limits.max_memory_bytes / len(controllers),
+                        spill_dir=rd.spill_dir() if mode == "disk" else None)  # fmt: skip
+        _note_plan(need, mode)
+        print(f"road {road.describe()}, {duration:g} s, controllers: {', '.join(controllers)}", file=sys.stderr)
+        results = []
+        metrics: dict[str, dict[str, float]] = {}
+        for i, name in enumerate(controllers):
+            t0 = time.perf_counter()
+            result = simulate(cal, name, road, duration, imperfections=imperfections,
+                              progress=_progress(name, args.quiet), limits=share)  # fmt: skip
+            wall = time.perf_counter() - t0
+            results.append(result)
+            metrics[name] = result.metrics()
+            write_time_series(result, out_dir / f"timeseries_{name}", args.format)
+            # rewritten after each controller: what is finished is never lost, "complete" says whether all are in
+            write_metrics_json(metrics, out_dir / "metrics.json", settings, complete=i == len(controllers) - 1)
+            if not args.quiet:
+                print(f"  {name}: {duration / wall:.0f}x real time", file=sys.stderr)
+        written = [] if args.no_plots else plot_simulation(results, out_dir)
     print(metrics_table(metrics))
     print(f"\nwrote {out_dir / 'metrics.json'}, time series ({args.format}) and {len(written)} plots to {out_dir}")
     return 0
@@ -222,47 +306,76 @@ def _cmd_simulate(args: argparse.Namespace) -> int:
 # frac frf
 
 
+#: most frequencies a frac frf sweep takes (one car each, in one batch)
+MAX_FRF_FREQUENCIES = 1000
+
+
 def _cmd_frf(args: argparse.Namespace) -> int:
     import numpy as np
 
-    from frac.frf.closed_loop import EXCITATION_OUTPUTS, default_frequencies_hz, measure_frequency_response
+    from frac.frf.closed_loop import (
+        EXCITATION_OUTPUTS,
+        RECORDED,
+        default_frequencies_hz,
+        dwell_duration_s,
+        measure_frequency_response,
+    )
     from frac.report import plot_frf
+    from frac.resources import plan, scaled
+    from frac.results_dir import json_clean, write_json_atomic
+    from frac.simulate import estimate_simulation
 
     cal = _load(args)
     controllers = _controllers(args.controller)
-    if args.f_min <= 0 or args.f_max <= args.f_min:
+    nyquist_margin = 0.1 * cal.timing.control_rate_hz  # at least 10 samples per period of the highest frequency
+    _finite(args.f_min, "--f-min")
+    _finite(args.f_max, "--f-max", hi=nyquist_margin)
+    if args.f_max <= args.f_min:
         raise CliError(f"need 0 < --f-min < --f-max, got {args.f_min} and {args.f_max}")
-    if args.amplitude_m <= 0 or args.max_road_velocity <= 0:
-        raise CliError("--amplitude-m and --max-road-velocity must be > 0")
+    if not 1 <= args.per_octave <= 100:
+        raise CliError(f"--per-octave must be 1..100, got {args.per_octave}")
+    _finite(args.amplitude_m, "--amplitude-m", hi=1.0)
+    _finite(args.max_road_velocity, "--max-road-velocity", hi=100.0)
     freqs = default_frequencies_hz(args.f_min, args.f_max, args.per_octave)
-    out_dir = _prepare_out(args.out)
+    if freqs.size > MAX_FRF_FREQUENCIES:
+        raise CliError(f"{freqs.size} frequencies from --f-min, --f-max and --per-octave: "
+                       f"at most {MAX_FRF_FREQUENCIES}")  # fmt: skip
+    limits = limits_of(args, spill_dir=None)  # the batch's signals are needed in memory for the fits
+    one = estimate_simulation(cal, dwell_duration_s(freqs), freqs.size, freqs.size, RECORDED, False)
+    runs = len(controllers) * len(args.excitation)
+    plan(scaled(one, runs, f"{runs} sine-dwell batch(es) of {freqs.size} frequencies"), limits)
     doc: dict[str, Any] = {"frequencies_hz": freqs.tolist(), "amplitude_m": args.amplitude_m,
-                           "max_road_velocity_m_s": args.max_road_velocity, "controllers": {}}  # fmt: skip
-    for excitation in args.excitation:
-        gains: dict[str, dict[str, np.ndarray]] = {}
-        for name in controllers:
-            fr = measure_frequency_response(
-                cal, name, excitation, freqs, amplitude_m=args.amplitude_m,
-                max_road_velocity_m_s=args.max_road_velocity, progress=_progress(f"{name} {excitation}", args.quiet),
-            )  # fmt: skip
-            gains[name] = fr.gains
-            entry = doc["controllers"].setdefault(name, {})
-            entry[excitation] = {k: v.tolist() for k, v in fr.gains.items()}
-            entry[f"{excitation}_amplitudes_m"] = fr.amplitudes_m.tolist()
-            (out_dir / "frf.json").write_text(json.dumps(doc, indent=1) + "\n", encoding="utf-8")
-        labels = EXCITATION_OUTPUTS[excitation]
-        if not args.no_plots:
-            plot_frf(
-                freqs, gains, labels, out_dir / f"frf_{excitation}.png", f"Sine-dwell response, {excitation} input"
-            )
-        print(f"{excitation}: peak gain of each output")
-        for out_name in labels:
-            cells = []
+                           "max_road_velocity_m_s": args.max_road_velocity, "controllers": {},
+                           "complete": False}  # fmt: skip
+    with results_dir(args, "frf", [cal.source]) as rd:
+        out_dir = rd.path
+        for excitation in args.excitation:
+            gains: dict[str, dict[str, np.ndarray]] = {}
             for name in controllers:
-                g = gains[name][out_name]
-                j = int(np.argmax(g))
-                cells.append(f"{name} {g[j]:.3g} @ {freqs[j]:.2f} Hz")
-            print(f"  {out_name:28s} " + "; ".join(cells))
+                fr = measure_frequency_response(
+                    cal, name, excitation, freqs, amplitude_m=args.amplitude_m,
+                    max_road_velocity_m_s=args.max_road_velocity,
+                    progress=_progress(f"{name} {excitation}", args.quiet), limits=limits,
+                )  # fmt: skip
+                gains[name] = fr.gains
+                entry = doc["controllers"].setdefault(name, {})
+                entry[excitation] = {k: v.tolist() for k, v in fr.gains.items()}
+                entry[f"{excitation}_amplitudes_m"] = fr.amplitudes_m.tolist()
+                write_json_atomic(out_dir / "frf.json", json_clean(doc), indent=1)
+            labels = EXCITATION_OUTPUTS[excitation]
+            if not args.no_plots:
+                plot_frf(freqs, gains, labels, out_dir / f"frf_{excitation}.png",
+                         f"Sine-dwell response, {excitation} input")  # fmt: skip
+            print(f"{excitation}: peak gain of each output")
+            for out_name in labels:
+                cells = []
+                for name in controllers:
+                    g = gains[name][out_name]
+                    j = int(np.argmax(g))
+                    cells.append(f"{name} {g[j]:.3g} @ {freqs[j]:.2f} Hz")
+                print(f"  {out_name:28s} " + "; ".join(cells))
+        doc["complete"] = True
+        write_json_atomic(out_dir / "frf.json", json_clean(doc), indent=1)
     print(f"\nwrote {out_dir / 'frf.json'} and plots to {out_dir}")
     return 0
 
@@ -271,12 +384,17 @@ def _cmd_frf(args: argparse.Namespace) -> int:
 # frac sweep (batch robustness, figure 15)
 
 
+#: most payload variants of one frac sweep (one car each, in one batch)
+MAX_SWEEP_VARIANTS = 1000
+
+
 def _cmd_sweep(args: argparse.Namespace) -> int:
     import numpy as np
 
     from frac.plant import Imperfections
     from frac.report import variants_table, write_metrics_json
-    from frac.simulate import simulate
+    from frac.resources import plan, scaled
+    from frac.simulate import ALL_SIGNALS, estimate_simulation, simulate
 
     cal = _load(args)
     controllers = _controllers(args.controller)
@@ -284,16 +402,29 @@ def _cmd_sweep(args: argparse.Namespace) -> int:
         payloads = [float(v) for v in args.payload_kg.split(",")]
     except ValueError:
         raise CliError(f"--payload-kg takes comma-separated numbers, got {args.payload_kg!r}") from None
+    if not 1 <= len(payloads) <= MAX_SWEEP_VARIANTS:
+        raise CliError(f"--payload-kg takes 1 to {MAX_SWEEP_VARIANTS} values, got {len(payloads)}")
+    for p in payloads:
+        _finite(p, "--payload-kg", hi=10 * cal.vehicle.sprung_mass_kg, low_ok=True)
     variants = [Imperfections(payload_kg=p) for p in payloads]
     road, duration = _road_and_duration(args, cal)
-    out_dir = _prepare_out(args.out)
+    limits = limits_of(args, spill_dir=args.out)
+    one = estimate_simulation(cal, duration, len(variants), 1, ALL_SIGNALS, False)
+    mode = plan(scaled(one, 1, f"a batch of {len(variants)} cars over {duration:g} s"), limits)
     table: dict[str, dict[str, float]] = {}
-    for name in controllers:
-        result = simulate(cal, name, road, duration, imperfections=variants, record_diagnostics=False,
-                          progress=_progress(f"{name} x{len(variants)}", args.quiet))  # fmt: skip
-        for i, p in enumerate(payloads):
-            table[f"{name}@+{p:g}kg"] = result.metrics(i)
-        write_metrics_json(table, out_dir / "sweep.json", {"road": road.describe(), "payload_kg": payloads})
+    settings = {"road": road.describe(), "payload_kg": payloads, "controllers_requested": controllers}
+    with results_dir(args, "sweep", [cal.source]) as rd:
+        out_dir = rd.path
+        run_limits = limits if mode == "ram" else type(limits)(limits.max_memory_bytes, limits.max_seconds,
+                                                               rd.spill_dir())  # fmt: skip
+        _note_plan(scaled(one, len(controllers), f"{len(controllers)} batch(es)"), mode)
+        for i, name in enumerate(controllers):
+            result = simulate(cal, name, road, duration, imperfections=variants, record_diagnostics=False,
+                              progress=_progress(f"{name} x{len(variants)}", args.quiet),
+                              limits=run_limits)  # fmt: skip
+            for j, p in enumerate(payloads):
+                table[f"{name}@+{p:g}kg"] = result.metrics(j)
+            write_metrics_json(table, out_dir / "sweep.json", settings, complete=i == len(controllers) - 1)
     keys = ("bounce_acc_wk_rms_m_s2", "bounce_peak_m", "pitch_acc_rms_rad_s2", "deflection_peak_m_max",
             "force_peak_n_max")  # fmt: skip
     print(variants_table(table, keys))
@@ -310,27 +441,79 @@ def _cmd_sweep(args: argparse.Namespace) -> int:
 # frac compare
 
 
-def _load_run_dir(path: Path) -> tuple[dict[str, dict[str, float]], dict[str, Path]]:
+def _metric_value(v: object) -> float:
+    return float(v) if isinstance(v, (int, float)) and not isinstance(v, bool) else math.nan
+
+
+def _load_run_dir(path: Path, allow_incomplete: bool) -> tuple[dict[str, dict[str, float]], dict[str, Path]]:
+    """Metrics and time series of a results folder; refuses one whose run.json is missing, not complete, or
+    whose files changed after the run (unless ``allow_incomplete``: then a note)."""
+    from frac.results_dir import MANIFEST_NAME, ResultsDirError, describe, read_manifest, verify
+
     metrics_file = path / "metrics.json"
+    if not path.is_dir():
+        raise CliError(f"{path} is not a folder")
+    try:
+        manifest = read_manifest(path)
+    except ResultsDirError as exc:
+        manifest = None
+        problem = str(exc)
+    else:
+        problem = f"{path} has no {MANIFEST_NAME} (not written by this FRAC: unknown provenance)" if manifest is None \
+            else ""  # fmt: skip
+    series = {p.stem.removeprefix("timeseries_"): p for p in sorted(path.glob("timeseries_*.npz"))}
+    if manifest is not None:
+        if manifest["status"] != "complete":
+            problem = f"{path} holds {describe(manifest)}"
+        else:
+            bad = verify(path, manifest, ["metrics.json", *(p.name for p in series.values())])
+            problem = f"{path}: {bad[0]}" if bad else ""
+    if problem:
+        if not allow_incomplete:
+            raise CliError(f"{problem}; --allow-incomplete compares it anyway")
+        print(f"frac: note: {problem}; compared anyway (--allow-incomplete)", file=sys.stderr)
     try:
         doc = json.loads(metrics_file.read_text(encoding="utf-8"))
-        metrics = doc["controllers"]
+        raw = doc["controllers"]
+        metrics = {str(n): {str(k): _metric_value(v) for k, v in m.items()} for n, m in raw.items()}
     except FileNotFoundError:
         raise CliError(f"{metrics_file} not found: not a results folder of frac simulate or frac hil") from None
-    except (json.JSONDecodeError, KeyError, TypeError):
+    except (json.JSONDecodeError, UnicodeDecodeError, KeyError, TypeError, AttributeError):
         raise CliError(f"{metrics_file} is not a frac metrics file") from None
-    series = {p.stem.removeprefix("timeseries_"): p for p in path.glob("timeseries_*.npz")}
     return metrics, series
 
 
-def _cmd_compare(args: argparse.Namespace) -> int:
+def _series_difference(a: Path, b: Path) -> list[str]:
+    """``max |difference|`` lines of the force and bounce series of two time-series files."""
+    import zipfile
+
     import numpy as np
 
+    lines = []
+    try:
+        with np.load(a) as fa, np.load(b) as fb:
+            for sig in ("force_applied_n", "bounce_m"):
+                if sig in fa and sig in fb:
+                    xa, xb = np.asarray(fa[sig], dtype=float), np.asarray(fb[sig], dtype=float)
+                    n = min(len(xa), len(xb))
+                    if xa.shape[1:] != xb.shape[1:]:
+                        raise CliError(f"{sig} has shape {xa.shape} in {a} and {xb.shape} in {b}: not comparable")
+                    diff = float(np.max(np.abs(xa[:n] - xb[:n]))) if n else float("nan")
+                    lines.append(f"  max |difference| of {sig} over {n} samples: {diff:.6g}")
+    except (OSError, ValueError, zipfile.BadZipFile, EOFError) as exc:
+        raise CliError(f"cannot read the time series {a} or {b}: {str(exc).splitlines()[0] if str(exc) else exc}") \
+            from None  # fmt: skip
+    return lines
+
+
+def _cmd_compare(args: argparse.Namespace) -> int:
     from frac.metrics import HEADLINE_KEYS
     from frac.report import metrics_table
 
-    left, left_series = _load_run_dir(args.a)
-    right, right_series = _load_run_dir(args.b)
+    if args.tolerance is not None:
+        _finite(args.tolerance, "--tolerance", low_ok=True)
+    left, left_series = _load_run_dir(args.a, args.allow_incomplete)
+    right, right_series = _load_run_dir(args.b, args.allow_incomplete)
     common = [name for name in left if name in right]
     if not common:
         raise CliError(f"no controller is in both {args.a} and {args.b}")
@@ -341,17 +524,13 @@ def _cmd_compare(args: argparse.Namespace) -> int:
         rel = [
             abs(right[name][k] - left[name][k]) / abs(left[name][k])
             for k in HEADLINE_KEYS
-            if isinstance(left[name].get(k), (int, float)) and isinstance(right[name].get(k), (int, float))
+            if math.isfinite(left[name].get(k, math.nan)) and math.isfinite(right[name].get(k, math.nan))
             and abs(left[name][k]) > 1e-9
         ]  # fmt: skip
         worst = max([worst, *rel])
         if name in left_series and name in right_series:
-            with np.load(left_series[name]) as fa, np.load(right_series[name]) as fb:
-                for sig in ("force_applied_n", "bounce_m"):
-                    if sig in fa and sig in fb:
-                        n = min(len(fa[sig]), len(fb[sig]))
-                        diff = float(np.max(np.abs(fa[sig][:n] - fb[sig][:n]))) if n else float("nan")
-                        print(f"  max |difference| of {sig} over {n} samples: {diff:.6g}")
+            for line in _series_difference(left_series[name], right_series[name]):
+                print(line)
         print()
     print(f"largest relative difference of a headline metric: {worst * 100:.3g} %")
     if args.tolerance is not None and worst > args.tolerance:
@@ -359,7 +538,7 @@ def _cmd_compare(args: argparse.Namespace) -> int:
             f"frac: error: difference {worst * 100:.3g} % exceeds --tolerance {args.tolerance * 100:g} %",
             file=sys.stderr,
         )
-        return 1
+        return EXIT_DIFFERENCE
     return 0
 
 
@@ -368,56 +547,52 @@ def _cmd_compare(args: argparse.Namespace) -> int:
 
 
 def _cmd_hil(args: argparse.Namespace) -> int:
-    import signal
+    from dataclasses import replace
 
     from frac.hil import HilConfig, HilError, HilRunError, parse_fault, parse_tester_action, run_hil
     from frac.hil.results import hil_metrics, write_hil_results
     from frac.report import metrics_table
     from frac.sil.library import SilError
 
-    stop = threading.Event()
-
-    def on_sigterm(signum: int, frame: object) -> None:
-        stop.set()  # checked every cycle, in case the interrupt below lands where it is swallowed
-        raise KeyboardInterrupt
-
     cal = _load(args)
     road, duration = _road_and_duration(args, cal)
     if args.external_ecu and args.ecu is not None:
         raise CliError("--ecu PATH starts frac-ecu; --external-ecu uses one already on the bus: give one of them")
     ecu_kind = "external" if args.external_ecu else ("process" if args.ecu is not None else None)
-    out_dir = _prepare_out(args.out)
-    try:
-        cfg = HilConfig(
-            road=road, duration_s=duration, interface=args.interface, channel=args.channel, ecu=ecu_kind,
-            ecu_path=args.ecu, reference=args.reference, timing=args.timing, time_scale=args.time_scale,
-            response_timeout_s=args.response_timeout, faults=[parse_fault(f) for f in args.fault or ()],
-            tester=[parse_tester_action(t) for t in args.tester or ()], imperfections=_imperfections(args),
-            log_path=None if args.log_format == "none" else out_dir / "bus", log_format=args.log_format,
-            progress=_progress("hil", args.quiet), stop=stop,
-        )  # fmt: skip
-        cfg.check()
-        if args.calibration is not None and cfg.resolved_ecu() == "process":
-            print("frac: warning: frac-ecu runs its built-in calibration (firmware/generated); --calibration "
-                  "applies to the plant only", file=sys.stderr)  # fmt: skip
+    _finite(args.response_timeout, "--response-timeout", hi=3600.0)
+    log_path = None if args.log_format == "none" else args.out / "bus"
+    cfg = HilConfig(
+        road=road, duration_s=duration, interface=args.interface, channel=args.channel, ecu=ecu_kind,
+        ecu_path=args.ecu, reference=args.reference, timing=args.timing, time_scale=args.time_scale,
+        response_timeout_s=args.response_timeout, faults=[parse_fault(f) for f in args.fault or ()],
+        tester=[parse_tester_action(t) for t in args.tester or ()], imperfections=_imperfections(args),
+        log_path=log_path, log_format=args.log_format, progress=_progress("hil", args.quiet),
+        stop=interrupts.stop_requested(), limits=limits_of(args, spill_dir=args.out),
+    )  # fmt: skip
+    mode = cfg.check(cal)  # every option, fault window and the resources, before the folder is touched
+    if args.calibration is not None and cfg.resolved_ecu() == "process":
+        print("frac: warning: frac-ecu runs its built-in calibration (firmware/generated); --calibration "
+              "applies to the plant only", file=sys.stderr)  # fmt: skip
+    with results_dir(args, "hil", [cal.source]) as rd:
+        out_dir = rd.path
+        if mode == "disk":
+            cfg = replace(cfg, limits=replace(cfg.limits, spill_dir=rd.spill_dir()))
+        _note_plan(cfg.estimate(cal), mode)
         print(f"road {road.describe()}, {duration:g} s, {cfg.timing}, {cfg.interface}:{cfg.channel}, ECU "
               f"{cfg.resolved_ecu()}", file=sys.stderr)  # fmt: skip
-        previous = signal.signal(signal.SIGTERM, on_sigterm)
         try:
             result = run_hil(cal, cfg)
-        finally:
-            signal.signal(signal.SIGTERM, previous)
-    except HilRunError as exc:
-        if exc.partial is not None:
-            write_hil_results(exc.partial, out_dir, args.format, plots=False)
-            print(f"kept {exc.partial.completed_cycles} cycles of results and the bus log in {out_dir}",
-                  file=sys.stderr)  # fmt: skip
-        if isinstance(exc.__cause__, KeyboardInterrupt):
-            raise KeyboardInterrupt from None  # main(): "frac: interrupted", exit 130
-        raise CliError(str(exc)) from None
-    except (HilError, SilError) as exc:
-        raise CliError(str(exc)) from None
-    written = write_hil_results(result, out_dir, args.format, plots=not args.no_plots)
+        except HilRunError as exc:
+            if exc.partial is not None:
+                write_hil_results(exc.partial, out_dir, args.format, plots=False)
+                print(f"kept {exc.partial.completed_cycles} cycles of results and the bus log in {out_dir}",
+                      file=sys.stderr)  # fmt: skip
+            if isinstance(exc.__cause__, KeyboardInterrupt):
+                raise KeyboardInterrupt from None  # the folder is marked interrupted; main(): exit 130
+            raise CliError(str(exc)) from None
+        except (HilError, SilError) as exc:
+            raise CliError(str(exc)) from None
+        written = write_hil_results(result, out_dir, args.format, plots=not args.no_plots)
     print(metrics_table({result.simulation.controller: hil_metrics(result)}))
     h = result.harness
     print(f"\n{result.completed_cycles} cycles: {h['actuator_commands']} ActuatorCmd, {len(result.status)} status "
@@ -455,7 +630,7 @@ def _cmd_roads(args: argparse.Namespace) -> int:
 def _cmd_calibration(args: argparse.Namespace) -> int:
     cal = _load(args)
     v = cal.vehicle
-    print(f"calibration {cal.source}: valid")
+    print(f"calibration {cal.source}: valid for every command (docs/calibration.md)")
     print(f"  sprung mass {v.sprung_mass_kg:g} kg, speed {v.speed_m_per_s:g} m/s")
     print(f"  control rate {cal.timing.control_rate_hz:g} Hz, actuator limit {cal.actuator.force_limit_n:g} N")
     share = ", ".join(f"{m:.1f}" for m in cal.frac.nominal_mass_kg)
@@ -495,6 +670,7 @@ def _add_simulate_parser(sub: Any, controllers_help: str) -> None:
     p.add_argument("--quiet", action="store_true", help="no progress output")
     _add_calibration_option(p)
     _add_plant_options(p)
+    add_results_options(p)
     p.set_defaults(func=_cmd_simulate)
 
 
@@ -523,6 +699,7 @@ def _add_frf_parser(sub: Any) -> None:
     p.add_argument("--no-plots", action="store_true", help="skip the PNG plots")
     p.add_argument("--quiet", action="store_true", help="no progress output")
     _add_calibration_option(p)
+    add_results_options(p)
     p.set_defaults(func=_cmd_frf)
 
 
@@ -540,6 +717,7 @@ def _add_sweep_parser(sub: Any) -> None:
     p.add_argument("--out", type=Path, default=Path("results/sweep"), metavar="DIR", help="output folder")
     p.add_argument("--quiet", action="store_true", help="no progress output")
     _add_calibration_option(p)
+    add_results_options(p)
     p.set_defaults(func=_cmd_sweep)
 
 
@@ -549,11 +727,15 @@ def _add_compare_parser(sub: Any) -> None:
         "compare",
         help="compare two results folders (simulate vs simulate, simulate vs hil)",
         description="Print the headline metrics of every controller present in both folders side by side, and the "
-        "largest difference of the force and bounce time series. Exit status 1 when --tolerance is exceeded.",
+        "largest difference of the force and bounce time series. Exit status 1 when --tolerance is exceeded. "
+        "A folder whose run.json is missing or not 'complete', or whose files changed after the run (size or "
+        "SHA-256), is refused unless --allow-incomplete.",
     )
-    p.add_argument("a", type=Path, metavar="DIR_A", help="first results folder (has metrics.json)")
+    p.add_argument("a", type=Path, metavar="DIR_A", help="first results folder (has metrics.json and run.json)")
     p.add_argument("b", type=Path, metavar="DIR_B", help="second results folder")
     p.add_argument("--tolerance", type=float, metavar="FRACTION", help="fail above this relative metric difference")
+    p.add_argument("--allow-incomplete", action="store_true",
+                   help="compare interrupted or failed runs, and folders without run.json, with a note")  # fmt: skip
     p.set_defaults(func=_cmd_compare)
 
 
@@ -604,6 +786,7 @@ def _add_hil_parser(sub: Any) -> None:
     p.add_argument("--quiet", action="store_true", help="no progress output")
     _add_calibration_option(p)
     _add_plant_options(p)
+    add_results_options(p)
     p.set_defaults(func=_cmd_hil)
 
 
@@ -616,7 +799,9 @@ def _add_roads_parser(sub: Any) -> None:
 def _add_calibration_parser(sub: Any) -> None:
     """``frac calibration``: check and summarise a calibration file."""
     p = sub.add_parser("calibration", help="check a calibration file and summarise it",
-                       description="Validate a calibration TOML; errors name the key.")  # fmt: skip
+                       description="Validate a calibration TOML with every check any command makes "
+                                   "(docs/calibration.md): a file it accepts runs in every command. Errors name the "
+                                   "key, its value and the allowed range.")  # fmt: skip
     _add_calibration_option(p)
     p.set_defaults(func=_cmd_calibration)
 
@@ -638,16 +823,18 @@ def build_parser() -> argparse.ArgumentParser:
     from frac.frontier.cli import add_parser as add_frontier_parser
 
     controllers_help = "; ".join(f"{k}: {v}" for k, v in CONTROLLER_HELP.items())
-    parser = argparse.ArgumentParser(
+    parser = _Parser(
         prog="frac",
         description=(
             "FRAC: fuzzy robust-adaptive active-suspension control. Simulate the 7-DOF full car of the paper with "
             "passive, classical and FRAC controllers, measure frequency responses, sweep parameters, and inspect the "
             "CAN contract. All units SI; corners FL, FR, RL, RR."
         ),
-        epilog="Run 'frac COMMAND --help' for the options of each command.",
+        epilog="Run 'frac COMMAND --help' for the options of each command. Exit status: "
+        + "; ".join(f"{code} {text}" for code, text in EXIT_CODES.items()) + ".",
     )
     parser.add_argument("--version", action="version", version=f"frac {__version__}")
+    parser.add_argument("--debug", action="store_true", help="on an internal error, print the full Python traceback")
     sub = parser.add_subparsers(dest="command", metavar="COMMAND")
     _add_simulate_parser(sub, controllers_help)
     _add_frf_parser(sub)
@@ -662,34 +849,76 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 def main(argv: Sequence[str] | None = None) -> int:
-    parser = build_parser()
-    args = parser.parse_args(argv)
-    if not getattr(args, "command", None):
-        parser.print_help()
-        return EXIT_USAGE
-    with warnings.catch_warnings():
-        warnings.simplefilter("always", FracDeprecationWarning)
-        warnings.showwarning = _print_deprecation
-        return _run(args)
-
-
-def _run(args: argparse.Namespace) -> int:
+    """The ``frac`` command. Returns an exit status of :data:`EXIT_CODES` (argparse's own exits: 0 for
+    --help and --version, 2 for bad options). Nothing but ``--debug`` ever prints a traceback."""
+    argv = list(sys.argv[1:] if argv is None else argv)
+    debug = "--debug" in argv
+    previous_hook = threading.excepthook
+    threading.excepthook = lambda hook_args: _thread_error(hook_args, debug)
+    args: argparse.Namespace | None = None
     try:
-        return int(args.func(args))
-    except KeyboardInterrupt:
-        print("frac: interrupted", file=sys.stderr)
-        return 130
-    except Exception as exc:  # one line for every user-facing error; real bugs still show a traceback
-        if isinstance(exc, _user_errors()):
-            print(f"frac: error: {exc}", file=sys.stderr)
-            return EXIT_USAGE
-        if isinstance(exc, OSError):
-            print(
-                f"frac: error: {exc.strerror or exc}: {getattr(exc, 'filename', '') or ''}".rstrip(": "),
-                file=sys.stderr,
-            )
-            return EXIT_USAGE
-        raise
+        with interrupts.stop_on_signals(), warnings.catch_warnings():
+            warnings.simplefilter("always", FracDeprecationWarning)
+            warnings.showwarning = _print_deprecation
+            try:
+                parser = build_parser()
+                args = parser.parse_args(argv)
+                if not getattr(args, "command", None):
+                    parser.print_help()
+                    return EXIT_USAGE
+                args.argv = argv
+                return int(args.func(args))
+            except KeyboardInterrupt:
+                return _interrupted(args)
+    except KeyboardInterrupt:  # a second signal while the first one was handled
+        return _interrupted(args)
+    except Exception as exc:
+        return _failed(exc, debug)
+    finally:
+        threading.excepthook = previous_hook
+
+
+def _interrupted(args: argparse.Namespace | None) -> int:
+    which = interrupts.last_signal() or "SIGINT"
+    rd = getattr(args, "results", None) if args is not None else None
+    kept = f": what was done is in {rd.path}, marked 'interrupted' in its run.json" if rd is not None else ""
+    print(f"frac: interrupted by {which}{kept}", file=sys.stderr)
+    return EXIT_INTERRUPTED
+
+
+def _failed(exc: BaseException, debug: bool) -> int:
+    """One line for ``exc``: a user error or an OS error (exit 2), or an internal error (exit 70)."""
+    if isinstance(exc, _user_errors()):
+        print(f"frac: error: {_one_line(exc)}", file=sys.stderr)
+        return EXIT_USAGE
+    if isinstance(exc, OSError):
+        where = getattr(exc, "filename", None)
+        print(f"frac: error: {exc.strerror or _one_line(exc)}{f': {where}' if where else ''}", file=sys.stderr)
+        return EXIT_USAGE
+    if isinstance(exc, MemoryError):
+        print("frac: error: out of memory: lower --duration or the number of cars, or --max-memory-gb "
+              "(docs/results.md)", file=sys.stderr)  # fmt: skip
+        return EXIT_USAGE
+    if debug:
+        traceback.print_exception(exc)
+    print(f"frac: internal error: {type(exc).__name__}: {_one_line(exc)} - this is a bug in FRAC; please report "
+          "it with the command line and 'frac --version' (rerun with --debug for the full trace)",
+          file=sys.stderr)  # fmt: skip
+    return EXIT_INTERNAL
+
+
+def _one_line(exc: BaseException) -> str:
+    lines = str(exc).strip().splitlines()
+    return lines[0] if lines else type(exc).__name__
+
+
+def _thread_error(hook_args: Any, debug: bool) -> None:
+    """A background thread's exception: one line (the trace under --debug); the main thread reports the run."""
+    if debug:
+        traceback.print_exception(hook_args.exc_value)
+    name = hook_args.thread.name if hook_args.thread is not None else "?"
+    print(f"frac: internal error in thread {name}: {type(hook_args.exc_value).__name__}: "
+          f"{_one_line(hook_args.exc_value)}", file=sys.stderr)  # fmt: skip
 
 
 if __name__ == "__main__":

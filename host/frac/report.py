@@ -8,7 +8,6 @@ suspension deflections (figure 9), actuator forces (figure 10), frequency respon
 from __future__ import annotations
 
 import csv
-import json
 import math
 from collections.abc import Mapping, Sequence
 from pathlib import Path
@@ -18,6 +17,7 @@ import numpy as np
 
 from frac.corners import CORNERS
 from frac.metrics import HEADLINE_KEYS
+from frac.results_dir import atomic_output, json_clean, write_json_atomic
 from frac.simulate import SimulationResult
 
 TIME_SERIES_FORMATS = ("npz", "csv")
@@ -37,17 +37,22 @@ def save_figure(fig, title: str, path: Path) -> Path:
     """Title, tight layout, write ``path`` as PNG and release the figure; returns ``path``."""
     fig.suptitle(title)
     fig.tight_layout()
-    fig.savefig(path, dpi=110)
-    pyplot().close(fig)
+    try:
+        with atomic_output(path) as tmp:
+            fig.savefig(tmp, dpi=110, format="png")
+    finally:
+        pyplot().close(fig)
     return path
 
 
 def write_time_series(result: SimulationResult, path: Path, fmt: str = "npz", car: int = 0) -> Path:
-    """Write one run's signals. NPZ keeps every car and signal; CSV one car, a column per signal and corner."""
+    """Write one run's signals (atomically). NPZ keeps every car and signal; CSV one car, a column per signal
+    and corner. Arrays streamed to disk during the run (:mod:`frac.resources`) are copied in blocks."""
     if fmt == "npz":
         out = path.with_suffix(".npz")
         arrays: dict[str, np.ndarray] = {"t_s": result.t_s, **result.signals}
-        np.savez_compressed(out, **arrays)  # type: ignore[arg-type]
+        with atomic_output(out) as tmp:
+            np.savez_compressed(tmp, **arrays)  # type: ignore[arg-type]
         return out
     if fmt != "csv":
         raise ValueError(f"unknown time-series format {fmt!r}; choose from {', '.join(TIME_SERIES_FORMATS)}")
@@ -63,7 +68,7 @@ def write_time_series(result: SimulationResult, path: Path, fmt: str = "npz", ca
             for j, corner in enumerate(CORNERS):
                 header.append(f"{name}_{corner}")
                 columns.append(arr[:, j])
-    with out.open("w", newline="", encoding="utf-8") as fh:
+    with atomic_output(out) as tmp, tmp.open("w", newline="", encoding="utf-8") as fh:
         writer = csv.writer(fh)
         writer.writerow(header)
         for row in zip(*columns, strict=True):
@@ -71,18 +76,24 @@ def write_time_series(result: SimulationResult, path: Path, fmt: str = "npz", ca
     return out
 
 
-def write_metrics_json(metrics: Mapping[str, Mapping[str, float]], path: Path, settings: Mapping[str, object]) -> Path:
-    """``{"settings": ..., "controllers": {name: {metric: value}}}``; NaN written as null."""
+def write_metrics_json(
+    metrics: Mapping[str, Mapping[str, float]],
+    path: Path,
+    settings: Mapping[str, object],
+    *,
+    complete: bool = True,
+) -> Path:
+    """``{"complete": ..., "settings": ..., "controllers": {name: {metric: value}}}``, atomically; NaN as null.
 
-    def clean(v: float) -> float | None:
-        return None if isinstance(v, float) and not math.isfinite(v) else v
-
+    ``complete`` is False while a run rewrites the file after each controller (and stays False if
+    it stops early): the file then holds the controllers finished so far.
+    """
     doc = {
+        "complete": complete,
         "settings": dict(settings),
-        "controllers": {name: {k: clean(v) for k, v in m.items()} for name, m in metrics.items()},
+        "controllers": {name: dict(m) for name, m in metrics.items()},
     }
-    path.write_text(json.dumps(doc, indent=2, sort_keys=False) + "\n", encoding="utf-8")
-    return path
+    return write_json_atomic(path, json_clean(doc))
 
 
 def _fmt(v: float) -> str:

@@ -18,6 +18,7 @@ import sys
 import time
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
+from pathlib import Path
 
 import numpy as np
 
@@ -26,6 +27,7 @@ from frac.controllers import Controller, make_controller
 from frac.corners import CORNERS
 from frac.metrics import ride_metrics
 from frac.plant import FullCarPlant, Imperfections, PlantOutputs, record_outputs
+from frac.resources import ROAD_BLOCK_STEPS, Estimate, Limits, estimate_run, plan
 from frac.road import Road
 
 #: Signals recorded by default: name -> (PlantOutputs field or state column, per-corner?)
@@ -52,6 +54,8 @@ OUTPUT_SIGNALS = {
     "force_applied_n": "applied_force_n",
 }
 ALL_SIGNALS = (*BODY_SIGNALS, *OUTPUT_SIGNALS)
+#: most diagnostics values a controller records per car and period (FRAC: 10 signals x 4 corners)
+MAX_DIAGNOSTICS_PER_CAR = 40
 
 ProgressCallback = Callable[[float], None]
 
@@ -106,25 +110,35 @@ class SimulationResult:
         return {name: arr[:, index] for name, arr in self.signals.items()}
 
 
+def recorded_per_car_step(names: Sequence[str] | None, diagnostics: bool) -> int:
+    """float64 values a :class:`Recorder` of ``names`` (and diagnostics) stores per car and period."""
+    names = list(names or ())
+    n = sum(1 if name in BODY_SIGNALS else 4 for name in names)
+    return n + (MAX_DIAGNOSTICS_PER_CAR if diagnostics and names else 0)
+
+
 class Recorder:
     """Preallocated time series of a run: plant signals by name, plus any diagnostics dict per step.
 
     ``record(k, plant, z, u, diagnostics)`` stores sample ``k``: the plant state now, the derived
     outputs under road ``z`` (N, 4) and command ``u`` (N, 4), and each diagnostics array (N, 4)
     as ``ctrl_<name>``. Used by closed-loop simulation and by the HIL plant node alike.
+    With ``spill_dir`` every array is a memory-mapped ``.npy`` file there instead of RAM
+    (:mod:`frac.resources`: recordings beyond the memory limit).
     """
 
-    def __init__(self, names: Sequence[str] | None, n_steps: int, n_cars: int) -> None:
+    def __init__(self, names: Sequence[str] | None, n_steps: int, n_cars: int, spill_dir: Path | None = None) -> None:
         self.names = [] if names is None else list(names)
         unknown = [s for s in self.names if s not in ALL_SIGNALS]
         if unknown:
             raise SimulationError(f"unknown signal(s) {', '.join(unknown)}; known: {', '.join(ALL_SIGNALS)}")
         self.n_steps = n_steps
+        self.spill_dir = spill_dir
         self._out = PlantOutputs.empty(n_cars)
         self._rec: dict[str, np.ndarray] = {}
         for name in self.names:
             shape = (n_cars,) if name in BODY_SIGNALS else getattr(self._out, OUTPUT_SIGNALS[name]).shape
-            self._rec[name] = np.zeros((n_steps, *shape))
+            self._rec[name] = self._zeros(name, (n_steps, *shape))
         self._body = [(self._rec[nm], col) for nm, col in BODY_SIGNALS.items() if nm in self._rec]
         self._fields = [(self._rec[nm], getattr(self._out, f)) for nm, f in OUTPUT_SIGNALS.items() if nm in self._rec]
         self._diag: dict[str, np.ndarray] = {}
@@ -144,8 +158,13 @@ class Recorder:
             arr[k] = src
         for name, val in (diagnostics or {}).items():
             if name not in self._diag:
-                self._diag[name] = np.zeros((self.n_steps, *np.shape(val)))
+                self._diag[name] = self._zeros(f"ctrl_{name}", (self.n_steps, *np.shape(val)))
             self._diag[name][k] = val
+
+    def _zeros(self, name: str, shape: tuple[int, ...]) -> np.ndarray:
+        if self.spill_dir is None:
+            return np.zeros(shape)
+        return np.lib.format.open_memmap(self.spill_dir / f"{id(self):x}-{name}.npy", mode="w+", shape=shape)
 
     def signals(self, n_steps: int | None = None) -> dict[str, np.ndarray]:
         """The recorded arrays (the first ``n_steps`` samples if given, e.g. of an interrupted run)."""
@@ -170,6 +189,51 @@ def road_samples(roads: Sequence[Road], n_steps: int, plant: FullCarPlant) -> np
     return np.ascontiguousarray(np.stack([r.heights(t) for r in roads], axis=1))
 
 
+class RoadWindows:
+    """The road heights of each control period: ``window(k)`` is ``(2*substeps + 1, N, 4)`` for period ``k``.
+
+    In memory (``block_steps=None``) it slices :func:`road_samples` of the whole run, computed once;
+    with ``block_steps`` it computes ``block_steps`` periods at a time (recordings streamed to disk,
+    :mod:`frac.resources`), so a long run never holds its whole road.
+    """
+
+    def __init__(self, roads: Sequence[Road], n_steps: int, plant: FullCarPlant, block_steps: int | None = None):
+        self.roads = list(roads)
+        self.n_steps = n_steps
+        self.plant = plant
+        self.stride = 2 * plant.substeps
+        self.block_steps = block_steps
+        self._first = 0
+        self._z = road_samples(self.roads, n_steps, plant) if block_steps is None else self._block(0)
+
+    def _block(self, first: int) -> np.ndarray:
+        last = min(self.n_steps, first + int(self.block_steps or self.n_steps))
+        self._first = first
+        h = 0.5 * self.plant.step_s
+        t = np.arange(first * self.stride, last * self.stride + 1) * h
+        if len(self.roads) == 1:
+            z = self.roads[0].heights(t)
+            return np.broadcast_to(z[:, None, :], (t.size, self.plant.n_cars, 4))
+        return np.ascontiguousarray(np.stack([r.heights(t) for r in self.roads], axis=1))
+
+    def window(self, k: int) -> np.ndarray:
+        if self.block_steps is not None and not self._first <= k < self._first + self.block_steps:
+            self._z = self._block(k)
+        i = (k - self._first) * self.stride
+        return self._z[i : i + self.stride + 1]
+
+
+def estimate_simulation(
+    cal: Calibration, duration_s: float, n_cars: int, n_roads: int, record: Sequence[str] | None, diagnostics: bool
+) -> Estimate:
+    """What :func:`simulate` will need (:mod:`frac.resources`)."""
+    return estimate_run(
+        f"the simulation of {n_cars} car(s) over {duration_s:g} s",
+        duration_s=duration_s, period_s=cal.timing.control_period_s, substeps=cal.timing.plant_substeps,
+        n_cars=n_cars, n_roads=n_roads, recorded_per_car_step=recorded_per_car_step(record, diagnostics),
+    )  # fmt: skip
+
+
 def simulate(
     cal: Calibration,
     controller: str | Controller,
@@ -182,12 +246,15 @@ def simulate(
     record_diagnostics: bool = True,
     progress: ProgressCallback | None = None,
     commands: Callable[[int, Controller], None] | None = None,
+    limits: Limits | None = None,
 ) -> SimulationResult:
     """Run ``controller`` on ``road`` for ``duration_s`` seconds; return the recorded signals.
 
     ``road`` is one road for every car or one per car; ``imperfections`` one set for every
     car or one per car (then ``n_cars`` follows). ``record=None`` records nothing (for
     benchmarks). ``commands(k, controller)`` is called before step ``k`` (e.g. to switch mode).
+    Before anything is allocated the run's memory and time are held against ``limits``
+    (default :meth:`Limits.default`: refuse beyond, never stream; :mod:`frac.resources`).
     """
     if not np.isfinite(duration_s) or duration_s <= 0:
         raise SimulationError(f"duration must be > 0 s, got {duration_s}")
@@ -201,15 +268,19 @@ def simulate(
             n_cars = len(roads)
     plant = FullCarPlant(cal, imperfections, n_cars=n_cars)
     n = plant.n_cars
+    if len(roads) not in (1, n):
+        raise SimulationError(f"{len(roads)} roads given for {n} cars (give one, or one per car)")
+    budget = limits if limits is not None else Limits.default()
+    need = estimate_simulation(cal, duration_s, n, len(roads), record, record_diagnostics)
+    streamed = plan(need, budget) == "disk"
     ctrl = make_controller(controller, cal, n) if isinstance(controller, str) else controller
     if ctrl.n_cars != n:
         raise SimulationError(f"controller drives {ctrl.n_cars} cars, plant has {n}")
     ctrl.reset()
     period = cal.timing.control_period_s
-    n_steps = round(duration_s / period)
-    z_all = road_samples(roads, n_steps, plant)
-    stride = 2 * plant.substeps
-    recorder = Recorder(record, n_steps, n)
+    n_steps = need.n_steps
+    road_windows = RoadWindows(roads, n_steps, plant, ROAD_BLOCK_STEPS if streamed else None)
+    recorder = Recorder(record, n_steps, n, budget.spill_dir if streamed else None)
     meas = (np.zeros((n, 4)), np.zeros((n, 4)), np.zeros((n, 4)))
     report_every = max(1, n_steps // 20)
     for k in range(n_steps):
@@ -217,7 +288,7 @@ def simulate(
             commands(k, ctrl)
         plant.corner_measurements(meas)
         u = ctrl.step(*meas)
-        z_half = z_all[k * stride : (k + 1) * stride + 1]
+        z_half = road_windows.window(k)
         if recorder.active:
             recorder.record(k, plant, z_half[0], u, ctrl.diagnostics() if record_diagnostics else None)
         plant.step(u, z_half)

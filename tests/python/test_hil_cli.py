@@ -136,12 +136,17 @@ def test_sigterm_keeps_the_cycles_done_and_exits_130(tmp_path: Path) -> None:
     proc = subprocess.Popen([*FRAC, "hil", "--duration", "60", "--quiet", "--no-plots", "--out", str(tmp_path)],
                             stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)  # fmt: skip
     deadline = time.monotonic() + 60
-    while not (tmp_path / "bus.log").exists() or (tmp_path / "bus.log").stat().st_size < 100_000:
+
+    def log_bytes() -> int:  # the log grows under its temporary name until the run ends (frac.results_dir)
+        return sum(p.stat().st_size for p in tmp_path.glob(".frac-tmp-*-bus.log"))
+
+    while log_bytes() < 100_000:
         assert time.monotonic() < deadline and proc.poll() is None
         time.sleep(0.1)
+    assert not (tmp_path / "bus.log").exists(), "a log is complete only under its own name"
     proc.send_signal(signal.SIGTERM)
     _, err = proc.communicate(timeout=60)
-    assert proc.returncode == 130 and err.strip().splitlines()[-1] == "frac: interrupted"
+    assert proc.returncode == 130 and err.strip().splitlines()[-1].startswith("frac: interrupted by SIGTERM")
     hil = json.loads((tmp_path / "hil.json").read_text())
     k = hil["completed_cycles"]
     assert 0 < k < 60_000 and hil["error"] == "interrupted"
@@ -149,6 +154,10 @@ def test_sigterm_keeps_the_cycles_done_and_exits_130(tmp_path: Path) -> None:
         assert ts["t_s"].shape == (k,)
     logged = (tmp_path / "bus.log").read_text().splitlines()
     assert len(logged) >= 5 * k, "the log was flushed"
+    run = json.loads((tmp_path / "run.json").read_text())
+    assert (run["status"], run["reason"]) == ("interrupted", "SIGTERM")
+    assert {f["name"] for f in run["files"]} == {"bus.log", "timeseries_frac-fixed.npz", "metrics.json", "hil.json"}
+    assert not list(tmp_path.glob(".frac-tmp-*")), "no temporary file is left"
 
 
 def test_realtime_on_the_virtual_bus_reports_its_figures(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:

@@ -44,7 +44,7 @@ def test_every_example_of_the_module_docstring_parses() -> None:
         ("delay:corner=FL,t=1,by=0", "by=0 outside 1..1000"),
         ("wrong_dlc:corner=FL,t=1,length=8", "other than 8"),
         ("wrong_dlc:corner=FL,t=1,length=10", "not a CAN FD length"),
-        ("out_of_range:corner=FL,t=1,signal=Speed", "signal must be one of"),
+        ("out_of_range:corner=FL,t=1,signal=Speed", "signal=Speed must be one of"),
         ("out_of_range:message=TesterCmd,t=1", "needs corner="),
         ("flood:corner=FL,t=1", "no corner="),
         ("flood:t=1,ids=0x100-0x100", "only contract IDs"),

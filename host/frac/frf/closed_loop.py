@@ -29,6 +29,7 @@ import numpy as np
 from frac.calibration import Calibration
 from frac.corners import CORNERS
 from frac.frf.estimators import sine_dwell
+from frac.resources import Limits
 from frac.road import make_road
 from frac.simulate import ProgressCallback, simulate
 
@@ -47,6 +48,20 @@ def default_frequencies_hz(f_min: float = 0.5, f_max: float = 20.0, per_octave: 
     """Logarithmically spaced frequencies, ``per_octave`` points per octave, endpoints included."""
     n = max(2, round(math.log2(f_max / f_min) * per_octave) + 1)
     return np.geomspace(f_min, f_max, n)
+
+
+#: the signals a sine dwell records (the outputs of EXCITATION_OUTPUTS and the road)
+RECORDED = (
+    "bounce_m", "bounce_acc_m_s2", "pitch_acc_rad_s2", "roll_acc_rad_s2", "dynamic_tyre_force_n", "road_height_m"
+)  # fmt: skip
+SETTLE_S = 4.0
+PERIODS = 6
+
+
+def dwell_duration_s(frequencies_hz: Sequence[float] | np.ndarray, settle_s: float = SETTLE_S, periods: int = PERIODS
+                     ) -> float:  # fmt: skip
+    """Simulated time of a dwell batch: settling plus ``periods`` periods of the lowest frequency, s."""
+    return settle_s + periods / float(np.min(frequencies_hz))
 
 
 def dwell_amplitude_m(f_hz: float, amplitude_m: float, max_road_velocity_m_s: float) -> float:
@@ -74,9 +89,10 @@ def measure_frequency_response(
     *,
     amplitude_m: float = 0.01,
     max_road_velocity_m_s: float = 0.1,
-    settle_s: float = 4.0,
-    periods: int = 6,
+    settle_s: float = SETTLE_S,
+    periods: int = PERIODS,
     progress: ProgressCallback | None = None,
+    limits: Limits | None = None,
 ) -> FrequencyResponse:
     """Sine-dwell gains of the outputs of ``excitation`` for ``controller``, one batch run."""
     if excitation not in EXCITATION_OUTPUTS:
@@ -87,12 +103,9 @@ def measure_frequency_response(
         make_road("sine", cal.vehicle, frequency_hz=float(f), amplitude_m=float(a), excitation=excitation)
         for f, a in zip(freqs, amps, strict=True)
     ]
-    duration = settle_s + periods / float(freqs.min())
-    result = simulate(
-        cal, controller, roads, duration, record_diagnostics=False, progress=progress,
-        record=("bounce_m", "bounce_acc_m_s2", "pitch_acc_rad_s2", "roll_acc_rad_s2", "dynamic_tyre_force_n",
-                "road_height_m"),
-    )  # fmt: skip
+    duration = dwell_duration_s(freqs, settle_s, periods)
+    result = simulate(cal, controller, roads, duration, record_diagnostics=False, progress=progress, record=RECORDED,
+                      limits=limits)  # fmt: skip
     t = result.t_s
     gains: dict[str, np.ndarray] = {}
     distortion: dict[str, np.ndarray] = {}

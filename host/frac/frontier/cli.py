@@ -19,6 +19,11 @@ from frac.frontier.errors import FrontierError as CliError
 
 DEFAULT_CONTROLLERS = "passive,flc,pid,frac"
 HEAVE_COSTS = ("unweighted", "wk")
+MAX_SEEDS = 1000
+MAX_GRID_POINTS = 20_000
+MAX_DESIGNS = 400
+#: one LQR design's cost per frequency point, s (measured ~5 ms on the 2-core development machine, x2)
+SECONDS_PER_DESIGN_GRID_POINT = 0.012
 
 DESCRIPTION = """\
 Compute the optimal reference for road holding versus comfort: the centralised full-state LQR of the
@@ -34,8 +39,8 @@ the frontier's comfort gain at the controller's own travel, tyre-load, pitch and
 controller's own gain, both against passive, in percentage points (pp).
 
 Output folder: frontier.json (rewritten after every stage, "complete": true at the end) and one plot
-per road and heave weighting, frontier_<class><speed>_<unweighted|wk>.png; frontier plots of an earlier
-run in the folder are removed first, so none is mistaken for this run's. The method, the checks and the
+per road and heave weighting, frontier_<class><speed>_<unweighted|wk>.png, and run.json (docs/results.md):
+one folder holds one run, a non-empty one is refused unless --overwrite. The method, the checks and the
 measured figures are in docs/frontier.md.
 """
 
@@ -112,6 +117,9 @@ def add_parser(subparsers: Any) -> argparse.ArgumentParser:
                    help="output folder (default: %(default)s)")
     g.add_argument("--no-plots", action="store_true", help="skip the PNG plots")
     g.add_argument("--quiet", action="store_true", help="no progress lines")
+    from frac.cli import add_results_options
+
+    add_results_options(p)
     p.set_defaults(func=run)
     return p
 
@@ -154,15 +162,59 @@ def _check(args: argparse.Namespace) -> tuple[list[str], list[float], list[float
     for n in controllers:
         if n not in CONTROLLER_NAMES:
             raise CliError(f"unknown controller {n!r}; choose from {', '.join(CONTROLLER_NAMES)}")
-    if args.seeds < 1 or not 0.0 < args.duration < float("inf"):
-        raise CliError("--seeds must be >= 1 and --duration > 0 s")
-    if not 0.0 < args.control_weight < float("inf") or args.grid_points < 3:
-        raise CliError("--control-weight must be > 0 and --grid-points >= 3")
-    return controllers, _floats(args.travel_scales, "--travel-scales"), _floats(args.tyre_scales, "--tyre-scales")
+    if not 1 <= args.seeds <= MAX_SEEDS or not 0.0 < args.duration < float("inf"):
+        raise CliError(f"--seeds must be 1..{MAX_SEEDS} and --duration > 0 s")
+    if not 0.0 < args.control_weight < float("inf") or not 3 <= args.grid_points <= MAX_GRID_POINTS:
+        raise CliError(f"--control-weight must be > 0 and --grid-points 3..{MAX_GRID_POINTS}")
+    scales = _floats(args.travel_scales, "--travel-scales"), _floats(args.tyre_scales, "--tyre-scales")
+    if len(scales[0]) * len(scales[1]) > MAX_DESIGNS:
+        raise CliError(f"--travel-scales x --tyre-scales gives {len(scales[0]) * len(scales[1])} LQR designs per "
+                       f"road: at most {MAX_DESIGNS}")  # fmt: skip
+    return controllers, scales[0], scales[1]
+
+
+def _estimate(args: argparse.Namespace, n_cases: int, n_runs: int, cal: Any, n_designs: int) -> Any:
+    """The frontier's time (LQR designs over the grid) and its measured runs' memory and time, summed."""
+    from frac.resources import Estimate
+    from frac.simulate import ALL_SIGNALS, estimate_simulation
+
+    lqr_s = n_cases * (n_designs + 4) * args.grid_points * SECONDS_PER_DESIGN_GRID_POINT
+    if args.no_measure:
+        return Estimate("the frontier", 0, 0, 0.0, 0.0, 0.0, lqr_s)
+    one = estimate_simulation(cal, args.duration, args.seeds, args.seeds, ALL_SIGNALS, False)
+    runs = n_cases * (1 + n_runs)
+    return Estimate(f"the frontier and {runs} measured runs of {args.seeds} car(s) x {args.duration:g} s",
+                    one.n_steps, one.n_cars, one.recorded_bytes, one.road_bytes, one.other_bytes,
+                    lqr_s + runs * one.seconds)  # fmt: skip
 
 
 def run(args: argparse.Namespace) -> int:
-    """The ``frac frontier`` command."""
+    """The ``frac frontier`` command: every check, the estimate, then the run in its claimed folder."""
+    from frac.cli import limits_of, results_dir
+    from frac.resources import plan
+
+    controllers, travel_scales, tyre_scales = _check(args)
+    cases = _cases(args)
+    cals = _calibrations(args)
+    seeds = tuple(range(args.seeds))
+    limits = limits_of(args)
+    n_runs = sum(1 for name in controllers if name != "passive") * len(cals)
+    plan(_estimate(args, len(cases), n_runs, cals[0], len(travel_scales) * len(tyre_scales)), limits)
+    with results_dir(args, "frontier", [c.source for c in cals]) as rd:
+        return _run(args, rd.path, controllers, travel_scales, tyre_scales, cases, cals, seeds, limits)
+
+
+def _run(
+    args: argparse.Namespace,
+    out_dir: Path,
+    controllers: list[str],
+    travel_scales: list[float],
+    tyre_scales: list[float],
+    cases: list[Any],
+    cals: list[Any],
+    seeds: tuple[int, ...],
+    limits: Any,
+) -> int:
     from frac.frontier.budget import Frontier, distance_to_frontier
     from frac.frontier.measure import measure, measure_passive
     from frac.frontier.pareto import pareto_set, road_document, write_json
@@ -170,17 +222,6 @@ def run(args: argparse.Namespace) -> int:
     from frac.frontier.spectra import RoadSpectrum
     from frac.simulate import stderr_progress
 
-    controllers, travel_scales, tyre_scales = _check(args)
-    cases = _cases(args)
-    cals = _calibrations(args)
-    seeds = tuple(range(args.seeds))
-    out_dir = args.out
-    try:
-        out_dir.mkdir(parents=True, exist_ok=True)
-        for stale in out_dir.glob("frontier_*.png"):  # one folder holds one run
-            stale.unlink()
-    except OSError as exc:
-        raise CliError(f"cannot prepare output folder {out_dir}: {exc.strerror}") from None
     started = time.perf_counter()
 
     def say(text: str) -> None:
@@ -232,11 +273,11 @@ def run(args: argparse.Namespace) -> int:
         write()
         if not args.no_measure:
             passive = measure_passive(cals[0], case, seeds=seeds, duration_s=args.duration,
-                                      progress=progress(f"passive {case.key}"))  # fmt: skip
+                                      progress=progress(f"passive {case.key}"), limits=limits)  # fmt: skip
             measurements["passive"] = passive
             for label, name, cal in runs:
                 m = measure(cal, name, case, seeds=seeds, duration_s=args.duration, label=label,
-                            progress=progress(f"{label} {case.key}"))  # fmt: skip
+                            progress=progress(f"{label} {case.key}"), limits=limits)  # fmt: skip
                 measurements[label] = m
                 d = distances[label] = distance_to_frontier(frontier, m, passive)
                 say(f"{case.label}: {label}: heave {d.controller_gain_pp['unweighted']:+.1f} % (frontier "

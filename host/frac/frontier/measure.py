@@ -24,6 +24,7 @@ from frac.controllers import Controller
 from frac.corners import CORNERS
 from frac.frontier.errors import FrontierError
 from frac.metrics import rms
+from frac.resources import Limits
 from frac.road import make_road
 from frac.simulate import ProgressCallback, simulate
 
@@ -102,8 +103,11 @@ def measure(
     duration_s: float = DEFAULT_DURATION_S,
     label: str | None = None,
     progress: ProgressCallback | None = None,
+    limits: Limits | None = None,
 ) -> Measurement:
-    """Run ``controller`` (a name, or a :class:`Controller` built for ``len(seeds)`` cars) and pool the seeds."""
+    """Run ``controller`` (a name, or a :class:`Controller` built for ``len(seeds)`` cars) and pool the seeds.
+
+    ``limits``: memory and time of the run (:mod:`frac.resources`; default: the defaults)."""
     seeds = tuple(int(s) for s in seeds)
     if not seeds:
         raise FrontierError("need at least one seed")
@@ -113,7 +117,8 @@ def measure(
         make_road("iso8608", calibration.vehicle, road_class=case.road_class, seed=s, speed_m_per_s=case.speed_m_per_s)
         for s in seeds
     ]
-    result = simulate(calibration, controller, roads, duration_s, record_diagnostics=False, progress=progress)
+    result = simulate(calibration, controller, roads, duration_s, record_diagnostics=False, progress=progress,
+                      limits=limits)  # fmt: skip
     per_car = [result.metrics(i) for i in range(len(seeds))]
 
     def corners(name: str) -> FloatArray:
@@ -148,10 +153,11 @@ def measure_passive(
     seeds: Sequence[int] = DEFAULT_SEEDS,
     duration_s: float = DEFAULT_DURATION_S,
     progress: ProgressCallback | None = None,
+    limits: Limits | None = None,
 ) -> Measurement:
     """:func:`measure` of the passive car, computed once per (vehicle, timing, road case, seeds, duration)."""
     key = (calibration.vehicle, calibration.timing, case, tuple(int(s) for s in seeds), float(duration_s))
     if key not in _PASSIVE_CACHE:
         _PASSIVE_CACHE[key] = measure(calibration, "passive", case, seeds=seeds, duration_s=duration_s,
-                                      progress=progress)  # fmt: skip
+                                      progress=progress, limits=limits)  # fmt: skip
     return _PASSIVE_CACHE[key]

@@ -9,17 +9,14 @@ road's part of ``frontier.json``; :func:`write_json` writes the file atomically 
 
 from __future__ import annotations
 
-import json
-import math
-import os
 from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 
-import numpy as np
-
 from frac.frontier.budget import HEAVE_COSTS, BudgetPoint, Frontier, FrontierDistance
 from frac.frontier.measure import Measurement
+from frac.results_dir import json_clean as _clean
+from frac.results_dir import write_json_atomic
 
 DEFAULT_TRAVEL_SCALES = (0.7, 0.85, 1.0, 1.2, 1.4)
 DEFAULT_TYRE_SCALES = (0.9, 1.0, 1.1)
@@ -64,19 +61,6 @@ def pareto_set(
                                   for h, p in points.items())  # fmt: skip
                 step(f"frontier {len(out)}/{total}: travel x{travel:g}, tyre load x{tyre:g}: {gains}")
     return out
-
-
-def _clean(value: object) -> object:
-    """JSON-safe: NaN/inf -> None, numpy scalars -> float, recursively."""
-    if isinstance(value, dict):
-        return {k: _clean(v) for k, v in value.items()}
-    if isinstance(value, list | tuple):
-        return [_clean(v) for v in value]
-    if isinstance(value, float | np.floating):
-        return float(value) if math.isfinite(value) else None
-    if isinstance(value, np.integer | np.bool_):
-        return value.item()
-    return value
 
 
 def passive_check(frontier: Frontier, passive: Measurement) -> dict[str, float]:
@@ -132,8 +116,5 @@ def road_document(
 
 
 def write_json(doc: Mapping[str, object], path: Path) -> Path:
-    """Write ``doc`` as indented JSON to ``path`` through a temporary file and a rename."""
-    tmp = path.with_name(path.name + ".tmp")
-    tmp.write_text(json.dumps(_clean(dict(doc)), indent=1, allow_nan=False) + "\n", encoding="utf-8")
-    os.replace(tmp, path)
-    return path
+    """Write ``doc`` as indented JSON to ``path`` atomically (:func:`frac.results_dir.write_json_atomic`)."""
+    return write_json_atomic(path, _clean(dict(doc)), indent=1)

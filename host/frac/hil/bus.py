@@ -11,12 +11,14 @@ python-can's writers: candump ``.log`` (read by can-utils and ``cantools decode`
 
 from __future__ import annotations
 
+import contextlib
 import errno
 from pathlib import Path
 
 import can
 
 from frac.hil.errors import BusError
+from frac.results_dir import atomic_output
 
 INTERFACES = ("virtual", "socketcan")
 LOG_FORMATS = ("log", "asc", "blf")
@@ -78,8 +80,10 @@ class BusLog:
     """All bus traffic seen by the harness, through a python-can writer chosen by ``fmt``.
 
     ``write(msg, timestamp, is_rx)`` sets the frame's timestamp (lockstep runs pass simulated
-    time, real-time runs the wall clock), channel and direction, then writes it. ``close()``
-    flushes; it is safe to call twice.
+    time, real-time runs the wall clock), channel and direction, then writes it; the caller
+    passes non-decreasing timestamps (:meth:`frac.hil.plant_node.PlantNode._log`). The log is
+    written under a temporary name and renamed to ``path`` by ``close()``
+    (:func:`frac.results_dir.atomic_output`), which flushes and is safe to call twice.
     """
 
     def __init__(self, path: Path, fmt: str, channel: str) -> None:
@@ -88,9 +92,12 @@ class BusLog:
         self.path = path.with_suffix(f".{fmt}")
         self.channel = channel
         self.frames = 0
+        self._output = contextlib.ExitStack()
         try:
-            self._writer: can.Listener | None = can.Logger(str(self.path))
+            tmp = self._output.enter_context(atomic_output(self.path))
+            self._writer: can.Listener | None = can.Logger(str(tmp))
         except OSError as exc:
+            self._output.close()
             raise BusError(f"cannot write bus log {self.path}: {exc.strerror or exc}") from None
 
     def write(self, msg: can.Message, timestamp: float, is_rx: bool) -> None:
@@ -105,4 +112,7 @@ class BusLog:
     def close(self) -> None:
         if self._writer is not None:
             writer, self._writer = self._writer, None
-            writer.stop()
+            try:
+                writer.stop()
+            finally:
+                self._output.close()  # fsync and rename into place

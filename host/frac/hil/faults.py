@@ -31,7 +31,8 @@ The ECU's documented reactions (docs/ecu.md) are in docs/hil.md, "Fault injectio
 
 from __future__ import annotations
 
-from collections.abc import Iterable, Sequence
+import math
+from collections.abc import Callable, Iterable, Mapping, Sequence
 from dataclasses import dataclass, field
 
 import can
@@ -44,30 +45,144 @@ from frac.hil.frames import (
     SensorValues,
     copy_message,
     corners_from_text,
+    sensor_value_in_range,
 )
 
-#: kind -> (what it does, options with defaults)
-FAULT_KINDS: dict[str, tuple[str, dict[str, str]]] = {
-    "drop": ("the frames are not sent", {}),
-    "delay": ("the frames are sent `by` cycles later", {"by": "1"}),
-    "duplicate": ("each frame is sent `copies` more times right after it", {"copies": "1"}),
-    "bad_crc": ("the CRC byte (byte 0) is wrong", {}),
-    "frozen_counter": ("the alive counter stops advancing (same counter as the last frame sent)", {}),
-    "wrong_dlc": ("the payload is `length` bytes (default 12) instead of 8", {"length": "12"}),
-    "out_of_range": ("`signal` is sent as `value` (default 1.1 x its declared bound)", {"signal": "Deflection"}),
-    "sensor_fault": ("the SensorFault bit is set (values sent as 0)", {}),
-    "freeze": ("the measurements stay at their values of the window's first cycle; counter and CRC fine", {}),
-    "flood": ("`per_cycle` frames of unrelated IDs (`ids`) every cycle", {"per_cycle": "20", "ids": "0x400-0x4FF"}),
-    "ecu_kill": ("the ECU is killed at the window's start and restarted at its end", {}),
+# --------------------------------------------------------------------------- the kinds, as a table
+
+#: what a kind acts on: frames of corners or TesterCmd, sensor values of corners, or the whole bus / ECU
+FRAMES, SENSORS, BUS = "frames", "sensors", "bus"
+
+
+@dataclass(frozen=True)
+class Option:
+    """One option of a fault kind: its default text and the parser that turns text into its value.
+
+    ``parse(text)`` returns the value or raises ValueError with a message that names the allowed
+    values (the fault's name is added in front).
+    """
+
+    default: str
+    parse: Callable[[str], object]
+
+
+@dataclass(frozen=True)
+class FaultKind:
+    """One row of :data:`FAULT_KINDS`. ``check(fault)`` is the rule across options (ValueError with the
+    message), run after every option parsed; ``does`` is the one-line help."""
+
+    does: str
+    targets: str
+    options: Mapping[str, Option] = field(default_factory=dict)
+    check: Callable[[Fault], None] | None = None
+
+
+def _integer(lo: int, hi: int) -> Callable[[str], int]:
+    def parse(text: str) -> int:
+        try:
+            value = int(text, 0)
+        except ValueError:
+            raise ValueError("is not an integer") from None
+        if not lo <= value <= hi:
+            raise ValueError(f"outside {lo}..{hi}")
+        return value
+
+    return parse
+
+
+_FD_LENGTHS = (*range(9), 12, 16, 20, 24, 32, 48, 64)
+
+
+def _dlc_length(text: str) -> int:
+    length = _integer(0, 64)(text)
+    if length == 8 or length not in _FD_LENGTHS:
+        raise ValueError("is not a CAN FD length other than 8")
+    return length
+
+
+def _sensor_signal(text: str) -> str:
+    if text not in SENSOR_DECLARED_MAX:
+        raise ValueError(f"must be one of {', '.join(SENSOR_DECLARED_MAX)}")
+    return text
+
+
+def _number_or_default(text: str) -> float | None:
+    if text == "":
+        return None  # the kind's check fills in the default
+    try:
+        value = float(text)
+    except ValueError:
+        raise ValueError("is not a number") from None
+    if not math.isfinite(value):
+        raise ValueError("must be a finite number")
+    return value
+
+
+def _flood_ids(text: str) -> tuple[int, ...]:
+    try:
+        lo_text, _, hi_text = text.partition("-")
+        lo = int(lo_text, 0)
+        hi = int(hi_text, 0) if hi_text else lo
+    except ValueError:
+        raise ValueError("is not ID or ID-ID (e.g. 0x400-0x4FF)") from None
+    if not 0 <= lo <= hi <= 0x7FF:
+        raise ValueError("must lie in 0x000..0x7FF, low to high")
+    ids = tuple(i for i in range(lo, hi + 1) if i not in CONTRACT_IDS)
+    if not ids:
+        raise ValueError("holds only contract IDs; flood frames must be unrelated")
+    return ids
+
+
+def _out_of_range_check(fault: Fault) -> None:
+    """The value must really be out of the DBC range once encoded (the ECU's check): else nothing is injected."""
+    signal = fault.value("signal")
+    value = fault.value("value")
+    if value is None:
+        return
+    if sensor_value_in_range(str(signal), float(value)):  # type: ignore[arg-type]
+        bound = SENSOR_DECLARED_MAX[str(signal)]
+        raise ValueError(f"value={fault.option('value')} is inside {signal}'s DBC range -{bound:g} .. {bound:g} "
+                         f"once encoded, so nothing would be injected: give |value| > {bound:g}")  # fmt: skip
+
+
+#: kind -> what it does, what it targets, its options (default and parser) and cross-option rule.
+#: A new kind is one row here plus its action in FaultInjector.
+FAULT_KINDS: dict[str, FaultKind] = {
+    "drop": FaultKind("the frames are not sent", FRAMES),
+    "delay": FaultKind("the frames are sent `by` cycles later", FRAMES, {"by": Option("1", _integer(1, 1000))}),
+    "duplicate": FaultKind(
+        "each frame is sent `copies` more times right after it", FRAMES, {"copies": Option("1", _integer(1, 10))}
+    ),
+    "bad_crc": FaultKind("the CRC byte (byte 0) is wrong", FRAMES),
+    "frozen_counter": FaultKind("the alive counter stops advancing (same counter as the last frame sent)", FRAMES),
+    "wrong_dlc": FaultKind(
+        "the payload is `length` bytes (default 12) instead of 8", FRAMES, {"length": Option("12", _dlc_length)}
+    ),
+    "out_of_range": FaultKind(
+        "`signal` is sent as `value` (default 1.1 x its declared bound; must be outside the DBC range)",
+        SENSORS,
+        {"signal": Option("Deflection", _sensor_signal), "value": Option("", _number_or_default)},
+        _out_of_range_check,
+    ),
+    "sensor_fault": FaultKind("the SensorFault bit is set (values sent as 0)", SENSORS),
+    "freeze": FaultKind(
+        "the measurements stay at their values of the window's first cycle; counter and CRC fine", SENSORS
+    ),
+    "flood": FaultKind(
+        "`per_cycle` frames of unrelated IDs (`ids`) every cycle",
+        BUS,
+        {"per_cycle": Option("20", _integer(1, 10000)), "ids": Option("0x400-0x4FF", _flood_ids)},
+    ),
+    "ecu_kill": FaultKind("the ECU is killed at the window's start and restarted at its end", BUS),
 }
-SENSOR_ONLY = {"out_of_range", "sensor_fault", "freeze"}
-BUS_WIDE = {"flood", "ecu_kill"}
 TESTER_MESSAGE = "TesterCmd"
 _WINDOW_KEYS = {"t", "cycles"}
 _TARGET_KEYS = {"corner", "message"}
 _COMMON_KEYS = {"every"}
 #: cycles after a fault window during which the ECU may still answer irregularly (timeouts count 3 steps)
 SETTLE_CYCLES = 4
+#: end_cycle of ``cycles=A-`` (to the end of the run)
+OPEN_END_CYCLE = 10**12
 
 
 @dataclass(frozen=True)
@@ -81,26 +196,45 @@ class Window:
 
     def cycles(self, period_s: float, n_cycles: int) -> range:
         """The window as control-cycle indices, clipped to the run."""
-        if self.start_cycle is not None:
-            start = self.start_cycle
-            end = self.start_cycle + 1 if self.end_cycle is None else self.end_cycle
-        else:
-            assert self.start_s is not None
-            start = round(self.start_s / period_s)
-            end = start + 1 if self.end_s is None else (n_cycles if self.end_s == float("inf")
-                                                           else round(self.end_s / period_s))  # fmt: skip
+        start, end = self._bounds(period_s, n_cycles)
         return range(max(0, start), max(0, min(end, n_cycles)))
+
+    def _bounds(self, period_s: float, n_cycles: int) -> tuple[int, int]:
+        if self.start_cycle is not None:
+            return self.start_cycle, self.start_cycle + 1 if self.end_cycle is None else self.end_cycle
+        assert self.start_s is not None
+        start = round(self.start_s / period_s)
+        if self.end_s is None:
+            return start, start + 1
+        return start, n_cycles if self.end_s == math.inf else round(self.end_s / period_s)
+
+    @property
+    def open_end(self) -> bool:
+        return self.end_s == math.inf or self.end_cycle == OPEN_END_CYCLE
+
+    def problem_in_run(self, period_s: float, n_cycles: int) -> str | None:
+        """None when the window lies inside a run of ``n_cycles`` cycles of ``period_s``, else why not."""
+        start, end = self._bounds(period_s, n_cycles)
+        run_end = f"the run's end ({n_cycles} cycles, {n_cycles * period_s:g} s)"
+        if start >= n_cycles:
+            return f"window {self.describe()} starts at or after {run_end}"
+        if not self.open_end and end > n_cycles:
+            return f"window {self.describe()} ends after {run_end}; end it earlier, or write START- for 'to the end'"
+        if end <= start:
+            return f"window {self.describe()} covers no control cycle (period {period_s * 1e3:g} ms)"
+        return None
 
     def describe(self) -> str:
         if self.start_cycle is not None:
-            return f"cycles {self.start_cycle}-{'' if self.end_cycle is None else self.end_cycle}"
-        end = "" if self.end_s is None else ("end" if self.end_s == float("inf") else f"{self.end_s:g}")
+            end_c = "" if self.end_cycle in (None, OPEN_END_CYCLE) else self.end_cycle
+            return f"cycles {self.start_cycle}-{end_c}" if self.end_cycle is not None else f"cycle {self.start_cycle}"
+        end = "" if self.end_s is None else ("end" if self.end_s == math.inf else f"{self.end_s:g}")
         return f"t {self.start_s:g}-{end} s" if self.end_s is not None else f"t {self.start_s:g} s"
 
 
 @dataclass(frozen=True)
 class Fault:
-    """One fault: ``kind`` (see :data:`FAULT_KINDS`), targets, window, options (strings, parsed per kind)."""
+    """One fault: ``kind`` (see :data:`FAULT_KINDS`), targets, window, options (text, parsed per kind's table)."""
 
     kind: str
     window: Window
@@ -108,78 +242,63 @@ class Fault:
     tester: bool = False
     every: int = 1
     options: dict[str, str] = field(default_factory=dict)
+    _values: dict[str, object] = field(default_factory=dict, init=False, repr=False, compare=False)
 
     def __post_init__(self) -> None:
-        if self.kind not in FAULT_KINDS:
+        spec = FAULT_KINDS.get(self.kind)
+        if spec is None:
             raise SpecError(f"unknown fault kind {self.kind!r}; choose one of {', '.join(FAULT_KINDS)}")
         if self.every < 1:
             raise SpecError(f"fault {self.kind}: every must be >= 1, got {self.every}")
-        if self.kind in BUS_WIDE:
+        if spec.targets == BUS:
             if self.corners or self.tester:
                 raise SpecError(f"fault {self.kind} acts on the whole bus/ECU: no corner= or message=")
         elif not self.corners and not self.tester:
             raise SpecError(f"fault {self.kind} needs corner=FL|FR|RL|RR|all (or message=TesterCmd)")
-        if self.tester and self.kind in SENSOR_ONLY:
+        if self.tester and spec.targets == SENSORS:
             raise SpecError(f"fault {self.kind} changes sensor values: it needs corner=, not message=TesterCmd")
-        unknown = set(self.options) - set(FAULT_KINDS[self.kind][1]) - ({"value"} if self.kind == "out_of_range"
-                                                                         else set())  # fmt: skip
+        unknown = set(self.options) - set(spec.options)
         if unknown:
             raise SpecError(f"fault {self.kind}: unknown option(s) {', '.join(sorted(unknown))}")
-        self._validate_options()
+        for name, opt in spec.options.items():
+            text = self.options.get(name, opt.default)
+            try:
+                self._values[name] = opt.parse(text)
+            except ValueError as exc:
+                raise SpecError(f"fault {self.kind}: {name}={text} {exc}") from None
+        if spec.check is not None:
+            try:
+                spec.check(self)
+            except ValueError as exc:
+                raise SpecError(f"fault {self.kind}: {exc}") from None
 
     def option(self, name: str) -> str:
-        return self.options.get(name, FAULT_KINDS[self.kind][1].get(name, ""))
+        """The option's text as given (or its default)."""
+        return self.options.get(name, FAULT_KINDS[self.kind].options[name].default)
 
-    def int_option(self, name: str, lo: int, hi: int) -> int:
-        text = self.option(name)
-        try:
-            value = int(text, 0)
-        except ValueError:
-            raise SpecError(f"fault {self.kind}: {name}={text!r} is not an integer") from None
-        if not lo <= value <= hi:
-            raise SpecError(f"fault {self.kind}: {name}={value} outside {lo}..{hi}")
+    def value(self, name: str) -> object:
+        """The option's parsed value (:data:`FAULT_KINDS` row of the kind)."""
+        return self._values[name]
+
+    def int_value(self, name: str) -> int:
+        value = self._values[name]
+        assert isinstance(value, int)
         return value
 
-    def _validate_options(self) -> None:
-        if self.kind == "delay":
-            self.int_option("by", 1, 1000)
-        elif self.kind == "duplicate":
-            self.int_option("copies", 1, 10)
-        elif self.kind == "wrong_dlc":
-            length = self.int_option("length", 0, 64)
-            if length == 8 or length not in (*range(9), 12, 16, 20, 24, 32, 48, 64):
-                raise SpecError(f"fault wrong_dlc: length={length} is not a CAN FD length other than 8")
-        elif self.kind == "out_of_range":
-            if self.option("signal") not in SENSOR_DECLARED_MAX:
-                raise SpecError(f"fault out_of_range: signal must be one of {', '.join(SENSOR_DECLARED_MAX)}")
-            self.out_of_range_value()
-        elif self.kind == "flood":
-            self.int_option("per_cycle", 1, 10000)
-            self.flood_ids()
-
     def out_of_range_value(self) -> float:
-        signal = self.option("signal")
-        if "value" not in self.options:
-            return 1.1 * SENSOR_DECLARED_MAX[signal]
-        try:
-            return float(self.options["value"])
-        except ValueError:
-            raise SpecError(f"fault out_of_range: value={self.options['value']!r} is not a number") from None
+        value = self.value("value")
+        return 1.1 * SENSOR_DECLARED_MAX[str(self.value("signal"))] if value is None else float(value)  # type: ignore[arg-type]
 
     def flood_ids(self) -> tuple[int, ...]:
-        text = self.option("ids")
-        try:
-            lo_text, _, hi_text = text.partition("-")
-            lo = int(lo_text, 0)
-            hi = int(hi_text, 0) if hi_text else lo
-        except ValueError:
-            raise SpecError(f"fault flood: ids={text!r} is not ID or ID-ID (e.g. 0x400-0x4FF)") from None
-        if not 0 <= lo <= hi <= 0x7FF:
-            raise SpecError(f"fault flood: ids={text!r} must lie in 0x000..0x7FF, low to high")
-        ids = tuple(i for i in range(lo, hi + 1) if i not in CONTRACT_IDS)
-        if not ids:
-            raise SpecError(f"fault flood: ids={text!r} holds only contract IDs; flood frames must be unrelated")
+        ids = self.value("ids")
+        assert isinstance(ids, tuple)
         return ids
+
+    def check_in_run(self, period_s: float, n_cycles: int) -> None:
+        """SpecError unless the window lies inside the run (a window beyond it would inject nothing)."""
+        problem = self.window.problem_in_run(period_s, n_cycles)
+        if problem is not None:
+            raise SpecError(f"fault {self.describe()}: {problem}")
 
     def describe(self) -> str:
         target = "TesterCmd" if self.tester else "+".join(self.corners)
@@ -194,18 +313,22 @@ def _parse_window(key: str, text: str) -> Window:
     try:
         if key == "cycles":
             start = int(start_text)
-            end = (None if not dash else (10**12 if not end_text else int(end_text)))
+            end = None if not dash else (OPEN_END_CYCLE if not end_text else int(end_text))
             if start < 0 or (end is not None and end <= start):
                 raise ValueError
             return Window(start_cycle=start, end_cycle=end)
         start_s = float(start_text)
-        end_s = None if not dash else (float("inf") if not end_text else float(end_text))
+        end_s = None if not dash else (math.inf if not end_text else float(end_text))
+        if not math.isfinite(start_s) or (end_s is not None and end_text and not math.isfinite(end_s)):
+            raise ValueError
         if start_s < 0 or (end_s is not None and end_s <= start_s):
             raise ValueError
         return Window(start_s=start_s, end_s=end_s)
     except ValueError:
         unit = "cycle indices" if key == "cycles" else "seconds"
-        raise SpecError(f"{key}={text!r}: want START-END in {unit}, START < END (or START, or START-)") from None
+        raise SpecError(
+            f"{key}={text!r}: want START-END in {unit}, finite, START < END (or START, or START-)"
+        ) from None
 
 
 def parse_fault(text: str) -> Fault:
@@ -323,7 +446,7 @@ class FaultInjector:
             if a.fault.kind != "flood" or not a.selects(k):
                 continue
             ids = a.fault.flood_ids()
-            for _ in range(a.fault.int_option("per_cycle", 1, 10000)):
+            for _ in range(a.fault.int_value("per_cycle")):
                 fid = ids[self._flood_next % len(ids)]
                 payload = bytes((self._flood_next >> s) & 0xFF for s in (0, 8, 16, 24, 0, 8, 16, 24))
                 out.append(can.Message(arbitration_id=fid, data=payload, is_extended_id=False, is_fd=True,
@@ -347,7 +470,7 @@ class FaultInjector:
                 a.applied += 1
                 values = a.frozen.setdefault(corner, values)
             elif kind == "out_of_range" and a.selects(k):
-                values = values.with_signal(a.fault.option("signal"), a.fault.out_of_range_value())
+                values = values.with_signal(str(a.fault.value("signal")), a.fault.out_of_range_value())
             elif kind == "sensor_fault" and a.selects(k):
                 values = SensorValues(0.0, 0.0, 0.0, fault=True)
         return values
@@ -365,19 +488,19 @@ class FaultInjector:
                 msg = copy_message(msg, data=bytes(crc_broken))
         for a in self._matching("wrong_dlc", k, corner):
             if a.selects(k):
-                length = a.fault.int_option("length", 0, 64)
+                length = a.fault.int_value("length")
                 msg = copy_message(msg, data=bytes(msg.data)[:length].ljust(length, b"\x00"))
         for a in self._matching("drop", k, corner):
             if a.selects(k):
                 return []
         for a in self._matching("delay", k, corner):
             if a.selects(k):
-                self._delayed.setdefault(k + a.fault.int_option("by", 1, 1000), []).append(msg)
+                self._delayed.setdefault(k + a.fault.int_value("by"), []).append(msg)
                 return []
         out = [msg]
         for a in self._matching("duplicate", k, corner):
             if a.selects(k):
-                out += [copy_message(msg) for _ in range(a.fault.int_option("copies", 1, 10))]
+                out += [copy_message(msg) for _ in range(a.fault.int_value("copies"))]
         return out
 
     def summary(self) -> list[dict[str, object]]:

@@ -35,6 +35,14 @@ SENSOR_DECLARED_MAX = {
 }
 
 
+def sensor_value_in_range(signal: str, value: float) -> bool:
+    """True when ``value`` of sensor signal ``signal``, encoded as the harness encodes it (cantools' rounding,
+    then saturation to the bits), decodes inside the DBC's declared range: the ECU's range check passes it."""
+    sig = cc.load_database().get_message_by_name(cc.SENSOR_MESSAGES["FL"]).get_signal_by_name(signal)
+    raw, _ = cc.physical_to_raw(sig, value)
+    return not cc.raw_out_of_range(sig, raw)
+
+
 def ecu_port_accepts(msg: can.Message) -> bool:
     """True when ``frac-ecu``'s kernel filters would pass the frame to the application.
 

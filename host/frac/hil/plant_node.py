@@ -34,6 +34,7 @@ import threading
 import time
 from collections.abc import Callable
 from dataclasses import dataclass, field
+from pathlib import Path
 from typing import Protocol
 
 import can
@@ -60,9 +61,10 @@ from frac.hil.frames import (
 from frac.hil.latency import RealTimeMonitor, RealTimeReport
 from frac.hil.tester import Tester
 from frac.plant import FullCarPlant, Imperfections
+from frac.resources import ROAD_BLOCK_STEPS
 from frac.road import Road
 from frac.sil.ecu import InProcessEcu
-from frac.simulate import ALL_SIGNALS, Recorder, road_samples
+from frac.simulate import ALL_SIGNALS, Recorder, RoadWindows
 
 TIMINGS = ("lockstep", "realtime")
 _POLL_S = 0.05  # longest single blocking receive, so a dead ECU process is noticed quickly
@@ -124,6 +126,7 @@ class HarnessCounters:
     reference_mismatches: int = 0  # ECU frames that differ from the reference ECU's
     ecu_kills: int = 0
     ecu_restarts: int = 0
+    log_timestamps_held: int = 0  # frames logged at the previous frame's time (they were seen after a later one)
     extra: dict[str, int] = field(default_factory=dict)
 
     def as_dict(self) -> dict[str, int]:
@@ -152,6 +155,7 @@ class PlantNode:
         channel: str = "",
         progress: Callable[[float], None] | None = None,
         stop: threading.Event | None = None,
+        spill_dir: Path | None = None,
     ) -> None:
         self.settings = settings or NodeSettings()
         if self.settings.timing not in TIMINGS:
@@ -169,9 +173,9 @@ class PlantNode:
         self.n_steps = round(duration_s / self.period_s)
         self.injector = injector or FaultInjector((), self.period_s, self.n_steps)
         self.tester = tester or Tester((), self.period_s)
-        self._z_all = road_samples([road], self.n_steps, self.plant)
-        self._stride = 2 * self.plant.substeps
-        self.recorder = Recorder(ALL_SIGNALS, self.n_steps, 1)
+        # spill_dir: the recording streams to disk there and the road is computed in blocks (frac.resources)
+        self._road = RoadWindows([road], self.n_steps, self.plant, None if spill_dir is None else ROAD_BLOCK_STEPS)
+        self.recorder = Recorder(ALL_SIGNALS, self.n_steps, 1, spill_dir)
         self.road_name = road.name
         self._meas = (np.zeros((1, 4)), np.zeros((1, 4)), np.zeros((1, 4)))
         self._warm_up()
@@ -190,14 +194,17 @@ class PlantNode:
         self.realtime: RealTimeReport | None = None
         self._now_us = 0
         self._log_seq = 0
+        self._log_slots = max(0, round(self.period_s * 1e6) - 1)  # µs of a cycle after its first
+        self._log_last = 0.0
 
     def _warm_up(self) -> None:
         """Run the numba kernels once before the first cycle (their JIT or cache load can take seconds in a
         VM, which must not count as the ECU's response time), then put the plant back to rest."""
         zero = np.zeros((1, 4))
         self.plant.corner_measurements(self._meas)
-        self.recorder.record(0, self.plant, self._z_all[0], zero, None)
-        self.plant.step(zero, self._z_all[: self._stride + 1])
+        z = self._road.window(0)
+        self.recorder.record(0, self.plant, z[0], zero, None)
+        self.plant.step(zero, z)
         self.plant.reset()
 
     # ------------------------------------------------------------------ clock for an in-process ECU
@@ -240,13 +247,24 @@ class PlantNode:
         return frames
 
     def _log(self, msg: can.Message, is_rx: bool, wall: bool) -> None:
+        """Log one frame; timestamps never decrease along the log, whatever the traffic.
+
+        Lockstep: simulated time, frames 1 µs apart in the order the node saw them, the ones past
+        the cycle's last microsecond sharing it (a flood of more frames than the period has µs must
+        not spill into the next cycle). Real time: the wall clock, received frames at their receive
+        time, held at the last logged time when the node logs them after a later frame (counted).
+        """
         if self.log is None:
             return
         if wall:
             ts = time.time() if not is_rx or not msg.timestamp else msg.timestamp
-        else:  # lockstep: simulated time, frames 1 µs apart in the order the node saw them
-            ts = self._now_us * 1e-6 + self._log_seq * 1e-6
+        else:
+            ts = (self._now_us + min(self._log_seq, self._log_slots)) * 1e-6
             self._log_seq += 1
+        if ts < self._log_last:
+            ts = self._log_last
+            self.counters.log_timestamps_held += 1
+        self._log_last = ts
         self.log.write(msg, ts, is_rx)
 
     def _send(self, frames: list[can.Message], k: int, wall: bool) -> None:
@@ -391,7 +409,7 @@ class PlantNode:
                 self._u_raw = (0, 0, 0, 0)
         self.forces_raw[k] = self._u_raw
         u = np.asarray(self._u_raw, dtype=np.float64).reshape(1, 4)
-        z_half = self._z_all[k * self._stride : (k + 1) * self._stride + 1]
+        z_half = self._road.window(k)
         self.recorder.record(k, self.plant, z_half[0], u, None)
         self.plant.step(u, z_half)
         self.completed = k + 1

@@ -13,37 +13,32 @@
 
 from __future__ import annotations
 
-import json
-import math
 from pathlib import Path
 from typing import Any
 
-import numpy as np
-
 from frac.hil.session import HilResult
+from frac.metrics import MetricsError
 from frac.report import plot_simulation, write_metrics_json, write_time_series
+from frac.results_dir import json_clean, write_json_atomic
+
+#: fewest cycles the ride metrics are computed on (a run stopped earlier has none)
+MIN_METRICS_CYCLES = 4
 
 
 def hil_metrics(result: HilResult) -> dict[str, float]:
-    """The ride metrics of ``frac simulate`` for the HIL run ({} if the run is too short for them)."""
-    if result.completed_cycles < 4:
+    """The ride metrics of ``frac simulate`` for the HIL run ({} if it stopped before MIN_METRICS_CYCLES cycles).
+
+    A run long enough always gets them: the calibration loader has checked the sample rate the
+    weighting needs, so a MetricsError here is a real error and propagates.
+    """
+    if result.completed_cycles < MIN_METRICS_CYCLES:
         return {}
     try:
         return result.simulation.metrics()
-    except (ValueError, IndexError, ZeroDivisionError):
-        return {}
-
-
-def _json_clean(obj: object) -> object:
-    if isinstance(obj, float) and not math.isfinite(obj):
-        return None
-    if isinstance(obj, dict):
-        return {k: _json_clean(v) for k, v in obj.items()}
-    if isinstance(obj, list | tuple):
-        return [_json_clean(v) for v in obj]
-    if isinstance(obj, np.generic):
-        return obj.item()
-    return obj
+    except MetricsError:
+        if result.error is not None:  # a run cut short (e.g. non-finite values at the failing cycle)
+            return {}
+        raise
 
 
 def ecu_status_figure(result: HilResult) -> Any:
@@ -84,12 +79,11 @@ def write_hil_results(result: HilResult, out_dir: Path, fmt: str = "npz", plots:
     written = [
         write_time_series(result.simulation, out_dir / f"timeseries_{name}", fmt),
         write_metrics_json(
-            {name: hil_metrics(result)}, out_dir / "metrics.json", {**result.settings, "error": result.error}
+            {name: hil_metrics(result)}, out_dir / "metrics.json", {**result.settings, "error": result.error},
+            complete=result.error is None,
         ),
+        write_json_atomic(out_dir / "hil.json", json_clean(result.summary())),
     ]
-    hil_json = out_dir / "hil.json"
-    hil_json.write_text(json.dumps(_json_clean(result.summary()), indent=2) + "\n", encoding="utf-8")
-    written.append(hil_json)
     if plots and result.completed_cycles >= 2:
         written += plot_simulation([result.simulation], out_dir)
         written.append(plot_ecu_status(result, out_dir / "ecu_status.png"))

@@ -40,12 +40,15 @@ from frac.hil.latency import RealTimeReport
 from frac.hil.plant_node import TIMINGS, NodeSettings, PlantNode
 from frac.hil.tester import Tester, TesterAction
 from frac.plant import Imperfections
+from frac.resources import SECONDS_PER_HIL_CYCLE, Estimate, Limits, estimate_run, plan
 from frac.road import Road
 from frac.sil.ecu import InProcessEcu
 from frac.sil.library import SilError
 from frac.sil.params import ParamsBlock, make_params
-from frac.simulate import SimulationResult
+from frac.simulate import ALL_SIGNALS, SimulationResult, recorded_per_car_step
 
+#: RAM per cycle besides the recording: forces, command counts, ECU status series, status records
+HIL_BYTES_PER_CYCLE = 400
 CONTROLLER_NAME = "frac-fixed"  # the same law as `frac simulate --controller frac-fixed`: results compare by name
 ECU_KINDS = ("in-process", "process", "external")
 #: old ECU kind names, accepted for one release with a DeprecationWarning
@@ -83,6 +86,7 @@ class HilConfig:
     ecu_ready_timeout_s: float = 10.0
     progress: Callable[[float], None] | None = None
     stop: threading.Event | None = None  # set it to end the run at the next cycle (as an interrupt)
+    limits: Limits | None = None  # memory and time (frac.resources); None: the defaults, never streamed
 
     def resolved_ecu(self) -> str:
         kind = self.ecu or ("in-process" if self.interface == "virtual" else "process")
@@ -97,7 +101,10 @@ class HilConfig:
                            "frac-ecu or uses --external-ecu")  # fmt: skip
         return kind
 
-    def check(self) -> None:
+    def check(self, cal: Calibration | None = None) -> str:
+        """One-line HilError for any option that cannot run; with ``cal`` also the fault windows and tester
+        times against the run and its memory and time (:mod:`frac.resources`). Returns ``"ram"`` or
+        ``"disk"`` (where the recording goes; ``"ram"`` without ``cal``)."""
         if self.timing not in TIMINGS:
             raise HilError(f"unknown timing {self.timing!r}; choose one of {', '.join(TIMINGS)}")
         if not np.isfinite(self.duration_s) or self.duration_s <= 0:
@@ -111,6 +118,28 @@ class HilConfig:
         if any(f.kind == "ecu_kill" for f in self.faults) and self.resolved_ecu() == "external":
             raise HilError("fault ecu_kill needs an ECU the harness runs (not --external-ecu)")
         self.resolved_ecu()
+        if cal is None:
+            return "ram"
+        period = cal.timing.control_period_s
+        n_cycles = round(self.duration_s / period)
+        for fault in self.faults:
+            fault.check_in_run(period, n_cycles)
+        for action in self.tester:
+            if round(action.time_s / period) >= n_cycles:
+                raise HilError(f"tester action {action.describe()} is at or after the run's end "
+                               f"({self.duration_s:g} s)")  # fmt: skip
+        return plan(self.estimate(cal), self.limits or Limits.default())
+
+    def estimate(self, cal: Calibration) -> Estimate:
+        """What the run will need: the recording of ``frac simulate`` plus the bus's per-cycle arrays."""
+        period = cal.timing.control_period_s
+        wall = period / self.time_scale if self.timing == "realtime" else 0.0
+        return estimate_run(
+            f"the HIL run of {self.duration_s:g} s", duration_s=self.duration_s, period_s=period,
+            substeps=cal.timing.plant_substeps, n_cars=1,
+            recorded_per_car_step=recorded_per_car_step(ALL_SIGNALS, False),
+            other_bytes_per_step=HIL_BYTES_PER_CYCLE, seconds_per_step=max(wall, SECONDS_PER_HIL_CYCLE),
+        )  # fmt: skip
 
 
 @dataclass
@@ -183,7 +212,8 @@ def _ecu_endpoint(
 
 def run_hil(cal: Calibration, cfg: HilConfig) -> HilResult:
     """Run one HIL scenario; :class:`HilRunError` (with ``partial``) if it cannot finish."""
-    cfg.check()
+    streamed = cfg.check(cal) == "disk"
+    spill_dir = (cfg.limits.spill_dir if cfg.limits is not None else None) if streamed else None
     kind = cfg.resolved_ecu()
     t_start = time.perf_counter()
     timings: dict[str, float] = {}
@@ -209,7 +239,7 @@ def run_hil(cal: Calibration, cfg: HilConfig) -> HilResult:
             injector=FaultInjector(cfg.faults, period, n_cycles),
             tester=Tester(cfg.tester, period), reference=reference,
             settings=NodeSettings(cfg.timing, cfg.response_timeout_s, cfg.time_scale, cfg.actuator_timeout_cycles),
-            channel=cfg.channel, progress=cfg.progress, stop=cfg.stop,
+            channel=cfg.channel, progress=cfg.progress, stop=cfg.stop, spill_dir=spill_dir,
         )  # fmt: skip
         if isinstance(ecu, InProcessEcuNode):
             ecu.clock_us = node.sim_clock_us  # simulated time drives the in-process ECU's clock
