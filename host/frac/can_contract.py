@@ -91,8 +91,13 @@ def default_dbc_path() -> Path:
 
 @functools.lru_cache(maxsize=8)
 def _load_cached(path: str) -> Database:
-    db = cantools.database.load_file(path, database_format="dbc", strict=True)
-    assert isinstance(db, Database)
+    try:
+        db = cantools.database.load_file(path, database_format="dbc", strict=True)
+    except (cantools.database.UnsupportedDatabaseFormatError, cantools.database.Error, ValueError, OSError) as exc:
+        first = str(exc).strip().splitlines()[0] if str(exc).strip() else type(exc).__name__
+        raise CanContractError(f"{path} is not a DBC cantools can read: {first[:200]}") from None
+    if not isinstance(db, Database):
+        raise CanContractError(f"{path} is not a CAN database")
     return db
 
 

@@ -24,7 +24,7 @@ from pathlib import Path
 from typing import Any
 
 from frac import FracDeprecationWarning, __version__, interrupts
-from frac.calibration import DEFAULT_CALIBRATION_PATH, Calibration, CalibrationError, load_calibration
+from frac.calibration import DEFAULT_CALIBRATION_PATH, Calibration, load_calibration
 
 EXIT_OK = 0
 EXIT_DIFFERENCE = 1
@@ -43,7 +43,7 @@ EXIT_CODES = {
 DEFAULT_COMPARISON = ("passive", "flc", "pid", "frac")
 
 
-class CliError(Exception):
+class CliError(ValueError):
     """A problem to report in one line and exit with status 2."""
 
 
@@ -55,22 +55,12 @@ class _Parser(argparse.ArgumentParser):
         self.exit(EXIT_USAGE, f"{self.prog}: error: {text} (see '{self.prog} --help')\n")
 
 
-def _user_errors() -> tuple[type[BaseException], ...]:
-    from frac.can_contract import CanContractError
-    from frac.controllers import ControllerError
-    from frac.frf.estimators import FrfError
-    from frac.frontier.errors import FrontierError
-    from frac.hil.errors import HilError
-    from frac.metrics import MetricsError
-    from frac.plant import PlantError
-    from frac.resources import ResourceLimitError
-    from frac.results_dir import ResultsDirError
-    from frac.road import RoadError
-    from frac.sil.library import SilError
-    from frac.simulate import SimulationError
-
-    return (CliError, CalibrationError, ControllerError, RoadError, SimulationError, PlantError, MetricsError, FrfError,
-            FrontierError, HilError, SilError, ResourceLimitError, ResultsDirError, CanContractError)  # fmt: skip
+def is_user_error(exc: BaseException) -> bool:
+    """True for FRAC's own one-line errors: by the project's rule every error class of a ``frac`` module is a
+    ValueError whose message is one line for the user (CalibrationError, RoadError, HilError, ...)."""
+    return isinstance(exc, ValueError) and any(
+        c.__module__ == "frac" or c.__module__.startswith("frac.") for c in type(exc).__mro__ if c is not ValueError
+    )
 
 
 # ---------------------------------------------------------------------------
@@ -888,7 +878,7 @@ def _interrupted(args: argparse.Namespace | None) -> int:
 
 def _failed(exc: BaseException, debug: bool) -> int:
     """One line for ``exc``: a user error or an OS error (exit 2), or an internal error (exit 70)."""
-    if isinstance(exc, _user_errors()):
+    if is_user_error(exc):
         print(f"frac: error: {_one_line(exc)}", file=sys.stderr)
         return EXIT_USAGE
     if isinstance(exc, OSError):

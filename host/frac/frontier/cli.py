@@ -163,7 +163,7 @@ def _check(args: argparse.Namespace) -> tuple[list[str], list[float], list[float
         if n not in CONTROLLER_NAMES:
             raise CliError(f"unknown controller {n!r}; choose from {', '.join(CONTROLLER_NAMES)}")
     if not 1 <= args.seeds <= MAX_SEEDS or not 0.0 < args.duration < float("inf"):
-        raise CliError(f"--seeds must be 1..{MAX_SEEDS} and --duration > 0 s")
+        raise CliError(f"--seeds must be >= 1 (at most {MAX_SEEDS}) and --duration > 0 s")
     if not 0.0 < args.control_weight < float("inf") or not 3 <= args.grid_points <= MAX_GRID_POINTS:
         raise CliError(f"--control-weight must be > 0 and --grid-points 3..{MAX_GRID_POINTS}")
     scales = _floats(args.travel_scales, "--travel-scales"), _floats(args.tyre_scales, "--tyre-scales")
