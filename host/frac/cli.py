@@ -566,6 +566,7 @@ def _cmd_hil(args: argparse.Namespace) -> int:
     with results_dir(args, "hil", [cal.source]) as rd:
         out_dir = rd.path
         if mode == "disk":
+            assert cfg.limits is not None
             cfg = replace(cfg, limits=replace(cfg.limits, spill_dir=rd.spill_dir()))
         _note_plan(cfg.estimate(cal), mode)
         print(f"road {road.describe()}, {duration:g} s, {cfg.timing}, {cfg.interface}:{cfg.channel}, ECU "

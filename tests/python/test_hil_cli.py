@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import itertools
 import json
 import shutil
 import signal
@@ -193,3 +194,34 @@ def test_ecu_status_figure_shows_the_bus_per_corner(calibration) -> None:
     for j, line in enumerate(fig.axes[0].get_lines()):
         np.testing.assert_array_equal(line.get_ydata(), s["force_commanded_n"][:, 0, j])
     assert np.max(np.abs(s["force_commanded_n"])) > 50.0  # the ramp loads the actuators
+
+
+def _log_times(path: Path) -> list[float]:
+    return [float(line.split(")", 1)[0][1:]) for line in path.read_text().splitlines()]
+
+
+def test_bus_log_timestamps_never_go_back_under_a_flood(tmp_path: Path) -> None:
+    # lockstep: 1500 frames in a 1 ms cycle used to spill past the next cycle's first frame (time going back)
+    assert cli.main(["hil", "--duration", "0.01", "--fault", "flood:t=0-,per_cycle=1500", "--no-plots", "--quiet",
+                     "--out", str(tmp_path / "lockstep")]) == 0  # fmt: skip
+    times = _log_times(tmp_path / "lockstep" / "bus.log")
+    assert len(times) > 15_000 and all(b >= a for a, b in itertools.pairwise(times))
+    assert max(times) < 0.010, "every frame stays inside its cycle"
+    # real time: frames received before others were logged used to carry their earlier receive time
+    assert cli.main(["hil", "--timing", "realtime", "--time-scale", "0.2", "--duration", "0.03", "--fault",
+                     "flood:t=0-,per_cycle=300", "--no-plots", "--quiet", "--out", str(tmp_path / "rt")]) == 0
+    times = _log_times(tmp_path / "rt" / "bus.log")
+    assert all(b >= a for a, b in itertools.pairwise(times))
+    hil = json.loads((tmp_path / "rt" / "hil.json").read_text())
+    assert hil["harness"]["log_timestamps_held"] >= 0 and hil["harness"]["flood_frames"] == 30 * 300
+
+
+def test_the_smallest_accepted_out_of_range_value_really_faults_the_corner(calibration) -> None:
+    from frac.hil import HilConfig, parse_fault, run_hil
+    from frac.road import make_road
+
+    fault = parse_fault("out_of_range:corner=FR,cycles=50-51,value=0.160003")  # just past 0.16 m once encoded
+    hil = run_hil(calibration, HilConfig(road=make_road("ramp", calibration.vehicle, start_m=0.0), duration_s=0.1,
+                                         faults=[fault]))  # fmt: skip
+    assert hil.reference_counters.get("out_of_range", hil.ecu_counters.get("out_of_range")) == 1
+    assert np.all(hil.forces_raw[50:60, 1] == 0) and hil.forces_raw[49, 1] != 0

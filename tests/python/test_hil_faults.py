@@ -165,3 +165,62 @@ def test_tester_mode_fixed_is_the_deprecated_name_of_constant_gains() -> None:
         assert parse_tester_action("1.5:mode=fixed") == TesterAction(1.5, "constant-gains")
     with pytest.raises(SpecError, match="tester mode 'sport': choose one of passive, constant-gains, fuzzy"):
         parse_tester_action("1.5:mode=sport")
+
+
+# ------------------------------------------------------------------ issue 13: options that inject what they name
+
+
+@pytest.mark.parametrize(
+    ("spec", "message"),
+    [
+        ("drop:corner=FL,t=nan", "t='nan': want START-END in seconds, finite"),  # was ValueError from round()
+        ("drop:corner=FL,t=inf", "t='inf': want START-END in seconds, finite"),  # was OverflowError
+        ("drop:corner=FL,t=1-inf", "t='1-inf': want START-END in seconds, finite"),
+        ("out_of_range:corner=FL,t=1,value=0.1", "value=0.1 is inside Deflection's DBC range -0.16 .. 0.16 once "
+                                                 "encoded, so nothing would be injected: give |value| > 0.16"),
+        ("out_of_range:corner=FL,t=1,value=0.1600012", "value=0.1600012 is inside"),  # rounds to 0.16 on the wire
+        ("out_of_range:corner=FL,t=1,signal=Velocity,value=-2.5", "inside Velocity's DBC range -2.5 .. 2.5"),
+        ("out_of_range:corner=FL,t=1,value=nan", "value=nan must be a finite number"),
+        ("flood:t=1,per_cycle=10001", "per_cycle=10001 outside 1..10000"),
+    ],
+)  # fmt: skip
+def test_fault_options_that_would_not_inject_the_fault_are_refused(spec: str, message: str) -> None:
+    with pytest.raises(SpecError) as info:
+        parse_fault(spec)
+    assert message in str(info.value) and "\n" not in str(info.value)
+
+
+def test_the_smallest_value_outside_the_range_is_accepted_and_beyond_the_bits_too() -> None:
+    assert parse_fault("out_of_range:corner=FL,t=1,value=0.160003").out_of_range_value() == 0.160003
+    assert parse_fault("out_of_range:corner=FL,t=1,value=-7").out_of_range_value() == -7.0  # saturates: still out
+
+
+@pytest.mark.parametrize(
+    ("spec", "message"),
+    [
+        ("drop:corner=FL,t=5-6", "window t 5-6 s starts at or after the run's end (3000 cycles, 3 s)"),
+        ("drop:corner=FL,t=2-4", "window t 2-4 s ends after the run's end (3000 cycles, 3 s); end it earlier, or "
+                                 "write START- for 'to the end'"),
+        ("drop:corner=FL,cycles=2999-3001", "ends after the run's end"),
+        ("drop:corner=FL,cycles=3000", "starts at or after the run's end"),
+        ("drop:corner=FL,t=1-1.0004", "window t 1-1.0004 s covers no control cycle (period 1 ms)"),
+    ],
+)  # fmt: skip
+def test_fault_windows_beyond_the_run_are_refused_in_one_line(spec: str, message: str) -> None:
+    with pytest.raises(SpecError, match="fault ") as info:
+        parse_fault(spec).check_in_run(T, 3000)
+    assert message in str(info.value)
+
+
+def test_open_ended_and_inside_windows_are_accepted() -> None:
+    for window in ("t=2-", "cycles=2999-", "t=2.999", "t=0-3"):
+        parse_fault(f"drop:corner=FL,{window}").check_in_run(T, 3000)
+
+
+def test_every_kind_has_a_row_whose_defaults_parse() -> None:
+    for kind, row in faults_module.FAULT_KINDS.items():
+        target = "" if row.targets == faults_module.BUS else "corner=FL,"
+        fault = parse_fault(f"{kind}:{target}t=1")
+        assert set(fault.options) == set() and all(fault.value(name) is not None or name == "value"
+                                                    for name in row.options)  # fmt: skip
+        assert row.does and row.targets in (faults_module.FRAMES, faults_module.SENSORS, faults_module.BUS)

@@ -22,8 +22,10 @@ HEAVE_COSTS = ("unweighted", "wk")
 MAX_SEEDS = 1000
 MAX_GRID_POINTS = 20_000
 MAX_DESIGNS = 400
-#: one LQR design's cost per frequency point, s (measured ~5 ms on the 2-core development machine, x2)
-SECONDS_PER_DESIGN_GRID_POINT = 0.012
+#: one constrained LQR design (an SLSQP search of some hundred Riccati solutions), s: a fixed part and one per
+#: frequency point (measured on the 2-core development machine: 80 s for the default 17 designs of 401 points)
+SECONDS_PER_DESIGN = 2.5
+SECONDS_PER_DESIGN_GRID_POINT = 0.006
 
 DESCRIPTION = """\
 Compute the optimal reference for road holding versus comfort: the centralised full-state LQR of the
@@ -178,7 +180,7 @@ def _estimate(args: argparse.Namespace, n_cases: int, n_runs: int, cal: Any, n_d
     from frac.resources import Estimate
     from frac.simulate import ALL_SIGNALS, estimate_simulation
 
-    lqr_s = n_cases * (n_designs + 4) * args.grid_points * SECONDS_PER_DESIGN_GRID_POINT
+    lqr_s = n_cases * (n_designs + 2) * (SECONDS_PER_DESIGN + args.grid_points * SECONDS_PER_DESIGN_GRID_POINT)
     if args.no_measure:
         return Estimate("the frontier", 0, 0, 0.0, 0.0, 0.0, lqr_s)
     one = estimate_simulation(cal, args.duration, args.seeds, args.seeds, ALL_SIGNALS, False)

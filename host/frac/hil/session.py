@@ -21,7 +21,7 @@ import contextlib
 import threading
 import time
 from collections.abc import Callable, Sequence
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 from typing import Any
 
@@ -134,12 +134,15 @@ class HilConfig:
         """What the run will need: the recording of ``frac simulate`` plus the bus's per-cycle arrays."""
         period = cal.timing.control_period_s
         wall = period / self.time_scale if self.timing == "realtime" else 0.0
-        return estimate_run(
+        need = estimate_run(
             f"the HIL run of {self.duration_s:g} s", duration_s=self.duration_s, period_s=period,
             substeps=cal.timing.plant_substeps, n_cars=1,
             recorded_per_car_step=recorded_per_car_step(ALL_SIGNALS, False),
             other_bytes_per_step=HIL_BYTES_PER_CYCLE, seconds_per_step=max(wall, SECONDS_PER_HIL_CYCLE),
         )  # fmt: skip
+        if self.resolved_ecu() == "process":
+            need = replace(need, seconds=need.seconds + self.ecu_ready_timeout_s)  # the ECU may take that to start
+        return replace(need, seconds=need.seconds + self.response_timeout_s)  # a silent ECU: one wait, then an error
 
 
 @dataclass
