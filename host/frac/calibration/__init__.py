@@ -218,9 +218,14 @@ class _Table:
             raise CalibrationError(problem)
         return number
 
-    def number(self, name: str) -> float:
-        """A number within its row of :data:`frac.calibration.limits.LIMITS`."""
-        return self._checked(self._key(name), self.raw(name))
+    def number(self, name: str, *, positive: bool = False, non_negative: bool = False) -> float:
+        """A number within its row of :data:`frac.calibration.limits.LIMITS` (``positive`` / ``non_negative``:
+        the sign rules of FRAC 0.1, kept for callers that still pass them; the row is the range)."""
+        key = self._key(name)
+        value = self._checked(key, self.raw(name))
+        if (positive and value <= 0.0) or (non_negative and value < 0.0):
+            raise CalibrationError(f"'{key}' must be {'> 0' if positive else '>= 0'}, got {value!r}")
+        return value
 
     def integer(self, name: str) -> int:
         """A TOML integer within its row of the table."""
@@ -233,8 +238,8 @@ class _Table:
         self._checked(key, value)
         return value
 
-    def corners(self, name: str) -> tuple[float, float, float, float]:
-        """Four numbers (FL, FR, RL, RR), each within the key's row."""
+    def corners(self, name: str, *, positive: bool = True) -> tuple[float, float, float, float]:
+        """Four numbers (FL, FR, RL, RR), each within the key's row (``positive``: ignored, the row decides)."""
         key = self._key(name)
         value = self.raw(name)
         if not isinstance(value, list) or len(value) != 4:
