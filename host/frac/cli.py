@@ -58,6 +58,8 @@ class _Parser(argparse.ArgumentParser):
 def is_user_error(exc: BaseException) -> bool:
     """True for FRAC's own one-line errors: by the project's rule every error class of a ``frac`` module is a
     ValueError whose message is one line for the user (CalibrationError, RoadError, HilError, ...)."""
+    if isinstance(exc, CliError):  # also when this module runs as __main__ (python -m frac.cli)
+        return True
     return isinstance(exc, ValueError) and any(
         c.__module__ == "frac" or c.__module__.startswith("frac.") for c in type(exc).__mro__ if c is not ValueError
     )

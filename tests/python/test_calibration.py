@@ -138,8 +138,21 @@ def test_a_directory_or_a_huge_file_is_one_line(tmp_path: Path) -> None:
         load_calibration(big)
 
 
-def test_every_command_refuses_a_bad_file_with_the_same_line(tmp_path: Path, capsys: pytest.CaptureFixture[str]):
-    bad = write_calibration(tmp_path / "bad.toml", {"frac.B1": 1e30})
+@pytest.mark.parametrize(
+    ("changes", "expected"),
+    [
+        ({"frac.B1": 1e30}, "'frac.B1' = 1e+30 N s/m is outside the allowed range 0 .. 10000 N s/m (robust gain of "
+                            "eq. 13; Q16.16 of the fixed-point law: < 32768)"),  # frac-fixed crashed, hil one line
+        # frac hil used to exit 0 with empty metrics and "error": null, simulate with WeightingError
+        ({"timing.control_rate_hz": 333}, "'timing.control_rate_hz' = 333 Hz is outside the allowed range 500 .. 2500 "
+                                          "Hz (ISO 2631 Wk metrics need >= 5 x 100 Hz; above 2.5 kHz the DBC's frames "
+                                          "of one period would not fit the CAN FD bus with margin (frac busload))"),
+    ],
+)  # fmt: skip
+def test_every_command_refuses_a_bad_file_with_the_same_line(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str], changes: dict[str, Any], expected: str
+) -> None:
+    bad = write_calibration(tmp_path / "bad.toml", changes)
     lines = set()
     for command in (["calibration"], ["simulate"], ["frf"], ["sweep"], ["hil"], ["frontier"]):
         out = ["--out", str(tmp_path / command[0])] if command[0] != "calibration" else []
@@ -148,8 +161,7 @@ def test_every_command_refuses_a_bad_file_with_the_same_line(tmp_path: Path, cap
         assert rc == 2 and len(err) == 1, (command, err)
         lines.add(err[0])
         assert not (tmp_path / command[0]).exists(), "nothing is created for a refused file"
-    assert lines == {f"frac: error: {bad}: 'frac.B1' = 1e+30 N s/m is outside the allowed range 0 .. 10000 N s/m "
-                     "(robust gain of eq. 13; Q16.16 of the fixed-point law: < 32768)"}  # fmt: skip
+    assert lines == {f"frac: error: {bad}: {expected}"}
 
 
 # --------------------------------------------------------------------------- accepted <=> every command runs

@@ -12,7 +12,8 @@ Consumers, in the order they are checked (:data:`CONSUMERS`):
 
 * the plant (:class:`frac.plant.FullCarPlant`): RK4 sub-step against the fastest corner dynamics;
 * the ride metrics (:func:`frac.iso2631.check_sample_rate`): the Wk filter's sample rate;
-* the float controllers (:func:`frac.controllers.make_controller`: passive, flc, pid, frac, ...);
+* the float controllers (:func:`frac.controllers.make_controller`: passive, flc, pid, frac, ...; not
+  frac-dense, the same law as frac with its schedule tabulated);
 * the fixed-point law (:func:`frac.sil.params.make_params`, which ``frac-fixed`` and every
   in-process HIL ECU call): :func:`~frac.codegen.calibration_header.law_constants` and
   :func:`~frac.codegen.fam_tables.fam_tables`.
@@ -47,12 +48,17 @@ def _metrics(cal: Calibration) -> None:
         raise _error(f"'timing.control_rate_hz' = {cal.timing.control_rate_hz:g} Hz: {exc} (ride metrics)") from None
 
 
+#: frac-fixed: the C library, whose parameters are the next consumer (built without loading it); frac-dense: the
+#: law of "frac" with the same schedule sampled into a 16385-point table (1-2 s to build, nothing more to check)
+_NOT_BUILT = ("frac-fixed", "frac-dense")
+
+
 def _float_controllers(cal: Calibration) -> None:
     from frac.controllers import CONTROLLER_NAMES, ControllerError, make_controller
 
     for name in CONTROLLER_NAMES:
-        if name == "frac-fixed":
-            continue  # the C library: its parameters are the next consumer, built without loading it
+        if name in _NOT_BUILT:
+            continue
         try:
             make_controller(name, cal, 1)
         except (ControllerError, ValueError) as exc:
