@@ -109,7 +109,8 @@ def test_the_cases_of_issue_13_are_one_line_naming_key_value_and_range(changes: 
         # "static-share" derives M0 from the geometry: held against the M0 row too
         ({"vehicle.sprung_mass_kg": 45000.0, "vehicle.cg_to_front_axle_m": 0.1, "vehicle.cg_to_left_side_m": 0.1},
          'frac.nominal_mass_kg[0]'),
-        ({"frac.rho_hat_initial": 30.0}, "'frac.rho_hat_initial' = 30 must not exceed 'frac.rho_hat_max' = 25"),
+        ({"frac.rho_hat_initial": 20.0, "frac.rho_hat_max": 10.0},
+         "'frac.rho_hat_initial' = 20 must not exceed 'frac.rho_hat_max' = 10"),
     ],
 )  # fmt: skip
 def test_limits_across_keys_are_the_consumers_own_checks_made_at_load(changes: dict[str, Any], expected: str) -> None:
@@ -179,7 +180,7 @@ EDGES: list[dict[str, Any]] = [
     {"frac.psi": 100.0},
     {"frac.B1": 10000.0},
     {"frac.eps_d": 1e-4, "frac.eps_p": 1e-4},
-    {"frac.alpha1": 10.0, "frac.rho_hat_max": 31.0},
+    {"frac.alpha1": 10.0, "frac.rho_hat_max": 25.0, "frac.rho_hat_initial": 25.0},
     {"frac.reference_time_constant_s": 7.9},
     {"frac.schedule.SF1_per_s": 10000.0},
 ]

@@ -140,8 +140,16 @@ LIMITS: dict[str, Limit] = {
     "frac.gamma": Limit(0.01, 100.0, "1/m", "eq. 13; gamma S_max < 32768 (exp argument, Q16.16)"),
     "frac.psi": Limit(0.0, 100.0, "", "eq. 13; psi^2/gamma in Q16.16 N"),
     "frac.B1": Limit(0.0, 10_000.0, "N s/m", f"robust gain of eq. 13; {_Q16}"),
-    "frac.rho_hat_initial": Limit(0.0, 31.0, "", "rho_hat(0) <= rho_hat_max; Q6.26: < 32"),
-    "frac.rho_hat_max": Limit(0.0, 31.0, "", "projection bound of eq. 14; Q6.26: < 32"),
+    "frac.rho_hat_initial": Limit(
+        0.0, math.nan, "", "rho_hat(0) <= rho_hat_max", bounds=_dbc_up_to("EcuRhoHat", "RhoHatFL", 0.0)
+    ),
+    "frac.rho_hat_max": Limit(
+        0.0,
+        math.nan,
+        "",
+        "projection bound of eq. 14 (Q6.26: < 32), up to the DBC's EcuRhoHat range so the status frames never saturate",
+        bounds=_dbc_up_to("EcuRhoHat", "RhoHatFL", 0.0),
+    ),
     "frac.rho_hat_leakage_per_s": Limit(0.0, 10.0, "1/s", "sigma-modification; T leakage must fit Q-4.36"),
     "frac.sigma_integral_max_m": Limit(0.001, 31.0, "m", "clamp of the integral of |sigma|; Q6.26: < 32"),
     "frac.nominal_stiffness_n_per_m": Limit(0.0, 500_000.0, "N/m", "K0 per corner; Q20.12: < 524288"),
