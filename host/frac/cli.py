@@ -381,11 +381,13 @@ MAX_SWEEP_VARIANTS = 1000
 
 
 def _cmd_sweep(args: argparse.Namespace) -> int:
+    from dataclasses import replace
+
     import numpy as np
 
     from frac.plant import Imperfections
     from frac.report import variants_table, write_metrics_json
-    from frac.resources import plan, scaled
+    from frac.resources import plan
     from frac.simulate import ALL_SIGNALS, estimate_simulation, simulate
 
     cal = _load(args)
@@ -402,14 +404,16 @@ def _cmd_sweep(args: argparse.Namespace) -> int:
     road, duration = _road_and_duration(args, cal)
     limits = limits_of(args, spill_dir=args.out)
     one = estimate_simulation(cal, duration, len(variants), 1, ALL_SIGNALS, False)
-    mode = plan(scaled(one, 1, f"a batch of {len(variants)} cars over {duration:g} s"), limits)
+    # one batch in memory at a time (its metrics are kept, its signals not), one batch per controller in time
+    need = replace(one, what=f"{len(controllers)} batch(es) of {len(variants)} cars over {duration:g} s",
+                   seconds=one.seconds * len(controllers))  # fmt: skip
+    mode = plan(need, limits)
     table: dict[str, dict[str, float]] = {}
     settings = {"road": road.describe(), "payload_kg": payloads, "controllers_requested": controllers}
     with results_dir(args, "sweep", [cal.source]) as rd:
         out_dir = rd.path
-        run_limits = limits if mode == "ram" else type(limits)(limits.max_memory_bytes, limits.max_seconds,
-                                                               rd.spill_dir())  # fmt: skip
-        _note_plan(scaled(one, len(controllers), f"{len(controllers)} batch(es)"), mode)
+        run_limits = replace(limits, spill_dir=rd.spill_dir() if mode == "disk" else None)
+        _note_plan(need, mode)
         for i, name in enumerate(controllers):
             result = simulate(cal, name, road, duration, imperfections=variants, record_diagnostics=False,
                               progress=_progress(f"{name} x{len(variants)}", args.quiet),
