@@ -173,13 +173,23 @@ def _add_road_options(p: argparse.ArgumentParser, *, speed: bool = True) -> None
 
 def _road_and_duration(args: argparse.Namespace, cal: Calibration) -> tuple[Any, float]:
     """The road of --road/--road-option/--speed and the simulated time (--duration or the road's own)."""
+    from frac.calibration.limits import limit
     from frac.road import make_road
 
     options: dict[str, Any] = _key_values(args.road_option, "--road-option")
     if getattr(args, "speed", None) is not None:
         options["speed_m_per_s"] = args.speed
     road = make_road(args.road, cal.vehicle, **options)
-    return road, (args.duration if args.duration is not None else road.default_duration_s)
+    label = "--speed" if getattr(args, "speed", None) is not None else "--road-option speed_m_per_s"
+    problem = limit("vehicle.speed_m_per_s").violation(label, road.speed_m_per_s)  # the calibration's own range
+    if problem is not None:
+        raise CliError(problem)
+    if args.duration is not None:
+        return road, args.duration
+    try:
+        return road, float(road.default_duration_s)
+    except OverflowError:
+        raise CliError(f"road {road.describe()} has no finite default duration: give --duration") from None
 
 
 def _load(args: argparse.Namespace) -> Calibration:

@@ -251,3 +251,17 @@ def test_argparse_errors_are_one_line(capsys) -> None:
     assert info.value.code == 2
     assert capsys.readouterr().err == ("frac simulate: error: argument --duration: invalid float value: 'x' "
                                        "(see 'frac simulate --help')\n")  # fmt: skip
+
+
+@pytest.mark.parametrize(
+    "words",
+    [
+        # found by the long fuzz run: the ramp's default duration at 1e-292 m/s was a 293-digit int (TypeError)
+        ["hil", "--speed", "9.965573988622596e-292", "--out", "{out}", "--response-timeout", "0.5", "--quiet"],
+        ["simulate", "--road", "bump", "--road-option", "length_m=1e308", "--road-option", "start_m=1e308", "--out",
+         "{out}"],
+        ["frontier", "--speed", "1e-300", "--out", "{out}"],
+    ],
+)  # fmt: skip
+def test_what_the_fuzzing_found_stays_fixed(files: Files, words: list[str]) -> None:
+    _check([w.replace("{out}", str(files.fresh())) for w in words])

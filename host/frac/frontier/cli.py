@@ -127,6 +127,7 @@ def add_parser(subparsers: Any) -> argparse.ArgumentParser:
 
 
 def _cases(args: argparse.Namespace) -> list[Any]:
+    from frac.calibration.limits import limit
     from frac.frontier.measure import STANDARD_CASES, RoadCase
     from frac.road import ISO8608_CLASS_GD_N0_M3
 
@@ -137,6 +138,10 @@ def _cases(args: argparse.Namespace) -> list[Any]:
         if c not in ISO8608_CLASS_GD_N0_M3:
             raise CliError(f"--road-class {c!r} is not an ISO 8608 class (A..H)")
     speeds = _floats(args.speed, "--speed") if args.speed is not None else [20.0]
+    for v in speeds:
+        problem = limit("vehicle.speed_m_per_s").violation("--speed", v)  # the calibration's own range
+        if problem is not None:
+            raise CliError(problem)
     if len(classes) == 1 and len(speeds) > 1:
         classes *= len(speeds)
     if len(speeds) == 1 and len(classes) > 1:
