@@ -88,6 +88,7 @@ def _error(changes: dict[str, Any]) -> str:
         ({"vehicle.unsprung_mass_kg": [60.0, 60.0, 60.0, "60"]}, "'vehicle.unsprung_mass_kg[3]' must be a number"),
         ({"timing.plant_substeps": 2.0}, "'timing.plant_substeps' must be an integer, got 2.0"),
         ({"schema_version": True}, "'schema_version' must be 1, got True"),
+        ({"vehicle.sprung_mass_kg": 10**400}, "'vehicle.sprung_mass_kg' = 1000000"),  # was OverflowError in float()
     ],
 )  # fmt: skip
 def test_the_cases_of_issue_13_are_one_line_naming_key_value_and_range(changes: dict[str, Any], expected: str) -> None:

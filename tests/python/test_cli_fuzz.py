@@ -113,7 +113,7 @@ def calibration_file(draw: st.DrawFn) -> str:
     key = draw(st.sampled_from([k for k in LIMITS if not k.endswith("*")] + ["flc.rules", "frac.schedule.rules"]))
     value = draw(st.one_of(
         st.floats(allow_nan=True, allow_infinity=True), st.integers(-(10**20), 10**20), st.text(max_size=5),
-        st.lists(st.floats(-1e6, 1e6), max_size=5), st.sampled_from([..., True, [["NB"]], {"a": 1}]),
+        st.lists(st.floats(-1e6, 1e6), max_size=5), st.sampled_from([..., True, [["NB"]], {"a": 1}, 10**400]),
     ))  # fmt: skip
     try:
         path.write_text(toml_text(with_values({key: value})))

@@ -212,7 +212,12 @@ class _Table:
         """``value`` as a float after the type check and the plausibility row of ``row_key`` (default ``key``)."""
         if isinstance(value, bool) or not isinstance(value, (int, float)):
             raise CalibrationError(f"'{key}' must be a number, got {_show(value)}")
-        number = float(value)
+        try:
+            number = float(value)
+        except OverflowError:  # a TOML integer beyond any double
+            raise CalibrationError(
+                f"'{key}' = {_show(value)} is outside the allowed range {_range_text(row_key or key)}"
+            ) from None
         problem = limit(row_key or key).violation(key, number)
         if problem is not None:
             raise CalibrationError(problem)
@@ -234,7 +239,7 @@ class _Table:
         if isinstance(value, bool) or not isinstance(value, int):
             raise CalibrationError(f"'{key}' must be an integer, got {_show(value)}")
         if not -(2**53) <= value <= 2**53:
-            raise CalibrationError(f"'{key}' = {value} is outside the allowed range {_range_text(key)}")
+            raise CalibrationError(f"'{key}' = {_show(value)} is outside the allowed range {_range_text(key)}")
         self._checked(key, value)
         return value
 
