@@ -46,6 +46,8 @@ SECONDS_PER_EXTRA_SUBSTEP = 5e-6
 SECONDS_PER_HIL_CYCLE = 600e-6
 #: periods of road heights computed at a time when a recording streams to disk
 ROAD_BLOCK_STEPS = 65_536
+#: fewest control periods a run may have (the metrics need two samples; the HIL plant node one before it starts)
+MIN_PERIODS = 2
 #: share of the free disk a streamed recording may take
 DISK_SHARE = 0.9
 
@@ -147,6 +149,9 @@ def estimate_run(
     if steps > 2**62:
         raise ResourceLimitError(f"{what}: {duration_s:g} s is {steps:.3g} control periods: not a run")
     n_steps = round(steps)
+    if n_steps < MIN_PERIODS:
+        raise ResourceLimitError(f"{what}: {duration_s:g} s is less than {MIN_PERIODS} control periods "
+                                 f"({MIN_PERIODS * period_s * 1e3:g} ms): nothing to record")  # fmt: skip
     half_steps = n_steps * 2 * substeps + 1
     road = half_steps * 4 * BYTES_PER_SAMPLE * (3 if n_roads == 1 else 2 * n_roads)  # heights, times, temporaries
     per_step = SECONDS_PER_STEP + n_cars * SECONDS_PER_CAR_STEP if seconds_per_step is None else seconds_per_step

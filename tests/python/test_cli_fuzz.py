@@ -261,6 +261,9 @@ def test_argparse_errors_are_one_line(capsys) -> None:
         ["simulate", "--road", "bump", "--road-option", "length_m=1e308", "--road-option", "start_m=1e308", "--out",
          "{out}"],
         ["frontier", "--speed", "1e-300", "--out", "{out}"],
+        # a run shorter than one control period: the HIL plant node's warm-up indexed an empty recording
+        ["hil", "--external-ecu", "--interface", "virtual", "--duration", "1e-9", "--out", "{out}", "--quiet"],
+        ["simulate", "--duration", "0.001", "--out", "{out}", "--quiet"],  # metrics of one sample
     ],
 )  # fmt: skip
 def test_what_the_fuzzing_found_stays_fixed(files: Files, words: list[str]) -> None:
