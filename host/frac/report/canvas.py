@@ -18,6 +18,8 @@ from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.colors import Colormap
 from matplotlib.figure import Figure
 
+from frac.results_dir import atomic_output
+
 #: resolution of every PNG FRAC writes
 DPI = 110
 
@@ -47,12 +49,13 @@ def save_figure(fig: Figure, title: str | None, path: Path, *, formats: tuple[st
     """Title, tight layout, write ``path`` (PNG at :data:`DPI`) and one file per extra format beside it.
 
     ``formats`` are file suffixes without the dot; the first names ``path`` itself when it has no suffix.
-    Returns ``path``.
+    Each file is written atomically (:func:`frac.results_dir.atomic_output`). Returns ``path``.
     """
     finish(fig, title)
     for i, fmt in enumerate(formats):
         target = path if i == 0 and path.suffix.lstrip(".") == fmt else path.with_suffix(f".{fmt}")
-        fig.savefig(target, dpi=DPI, format=fmt)
+        with atomic_output(target) as tmp:
+            fig.savefig(tmp, dpi=DPI, format=fmt)
     return path
 
 

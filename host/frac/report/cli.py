@@ -17,7 +17,8 @@ from typing import Any
 DESCRIPTION = """\
 Build the validation report of FRAC against the paper: one self-contained page DIR/index.html (every image
 inline, no network needed to read it) plus every figure as PNG and SVG, report.json (the claims, the tables and
-the timings, machine-readable) and run.json (what ran, whether it completed).
+the timings, machine-readable) and run.json (what ran, whether it completed, every file with its SHA-256). One
+folder holds one run: a non-empty DIR is refused unless --overwrite (docs/results.md).
 
 Sections, each with the command that reproduces it: 1 scenario and calibration (hash, version, the paper's
 Appendix B/C values beside the ones used); 2 figures 6-10 on the limited ramp (passive, FLC, PID, FRAC float and
@@ -33,10 +34,14 @@ must describe the same vehicle). The LQR frontier runs in a worker process besid
 
 EPILOG = """\
 examples:
-  frac report                                         the report of record (about 2-3 min on two cores)
+  frac report --overwrite                             the report of record (about 2-3 min on two cores)
   frac report --quick --out results/report-quick      shorter runs and coarser grids (about 1 min), for CI
   frac report --calibration default.toml --calibration comfort.toml --out results/cmp
 """
+
+
+#: most frontier worker processes (each a spawned interpreter of about 150 MB)
+MAX_WORKERS = 32
 
 
 class ReportError(ValueError):
@@ -66,7 +71,13 @@ def add_parser(subparsers: Any) -> argparse.ArgumentParser:
         type=Path,
         default=Path("results/report"),
         metavar="DIR",
-        help="output folder; files of an earlier report there are replaced (default: %(default)s)",
+        help="output folder, empty or new (default: %(default)s)",
+    )
+    p.add_argument(
+        "--overwrite",
+        action="store_true",
+        help="replace the run in a non-empty output folder: deletes only the files its run.json lists "
+        "(without it a non-empty folder is refused: one folder holds one run)",
     )
     p.add_argument(
         "--quick",
@@ -91,20 +102,26 @@ def run(args: argparse.Namespace) -> int:
 
     from frac.report.config import FULL, QUICK
 
-    if args.workers < 0:
-        raise ReportError("--workers must be >= 0")
-    command = shlex.join(["frac", "report", *sys.argv[2:]]) if sys.argv[1:2] == ["report"] else "frac report"
+    if not 0 <= args.workers <= MAX_WORKERS:
+        raise ReportError(f"--workers must be 0..{MAX_WORKERS}, got {args.workers}")
+    argv = ["frac", *getattr(args, "argv", ["report"])]
     cfg = replace(QUICK if args.quick else FULL, workers=args.workers)
-    out = make_report(args.calibration or [None], args.out, cfg, quiet=args.quiet, command=command)
-    print(f"wrote {args.out / 'index.html'} ({len(out.files)} files) in {out.manifest['wall_s']:.0f} s")
+    started = time.perf_counter()
+    out = make_report(args.calibration or [None], args.out, cfg, quiet=args.quiet, command=shlex.join(argv),
+                      overwrite=args.overwrite, namespace=args)  # fmt: skip
+    print(f"wrote {args.out / 'index.html'} ({len(out.files)} files) in {time.perf_counter() - started:.0f} s")
     return 0
 
 
 def make_report(calibrations: Sequence[Path | None], out_dir: Path, cfg: Any, *, quiet: bool = True,
-                command: str = "frac report") -> Any:  # fmt: skip
+                command: str = "frac report", overwrite: bool = False,
+                namespace: argparse.Namespace | None = None) -> Any:  # fmt: skip
     """Build the report of ``calibrations`` (None: the packaged default) with configuration ``cfg`` into ``out_dir``.
 
-    Returns the :class:`frac.report.output.OutputFolder` written. The Python entry point of ``frac report``.
+    ``out_dir`` is claimed as a :class:`frac.results_dir.ResultsDir` (refused when not empty, unless
+    ``overwrite``); ``namespace`` (the command's arguments) learns it as ``results`` for the
+    interrupt message. Returns the :class:`frac.report.output.OutputFolder` written. The Python
+    entry point of ``frac report``.
     """
     from frac import __version__
     from frac.calibration import load_calibration
@@ -112,6 +129,7 @@ def make_report(calibrations: Sequence[Path | None], out_dir: Path, cfg: Any, *,
     from frac.report.config import calibration_names
     from frac.report.output import OutputFolder
     from frac.report.paper import calibration_id
+    from frac.results_dir import ResultsDir
     from frac.simulate import stderr_progress
 
     started = time.perf_counter()
@@ -129,11 +147,14 @@ def make_report(calibrations: Sequence[Path | None], out_dir: Path, cfg: Any, *,
         return None if quiet else stderr_progress(label)
 
     ids = [calibration_id(c, n) for c, n in zip(cals, names, strict=True)]
-    out = OutputFolder(out_dir, {
-        "generator": "frac report", "frac_version": __version__, "command": command, "configuration": cfg.name,
-        "calibrations": [{"name": i.name, "path": i.path, "sha256": i.sha256} for i in ids],
-    })  # fmt: skip
-    say(f"report '{cfg.name}' of {', '.join(names)} into {out_dir}")
-    data = build_report(cals, names, cfg, out, say, progress, started, command)
-    out.finish(wall_s=round(data.timings_s["total"], 1), timings_s={k: round(v, 1) for k, v in data.timings_s.items()})
+    settings = {"generator": "frac report", "frac_version": __version__, "configuration": cfg.name,
+                "calibration_names": [i.name for i in ids]}  # fmt: skip
+    rd = ResultsDir(out_dir, "report", overwrite=overwrite, calibrations=[i.path for i in ids],
+                    argv=shlex.split(command), settings=settings)  # fmt: skip
+    if namespace is not None:
+        namespace.results = rd
+    with rd:
+        out = OutputFolder(rd)
+        say(f"report '{cfg.name}' of {', '.join(names)} into {out_dir}")
+        build_report(cals, names, cfg, out, say, progress, started, command)
     return out
