@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import itertools
 import json
 import shutil
 import signal
@@ -136,12 +137,17 @@ def test_sigterm_keeps_the_cycles_done_and_exits_130(tmp_path: Path) -> None:
     proc = subprocess.Popen([*FRAC, "hil", "--duration", "60", "--quiet", "--no-plots", "--out", str(tmp_path)],
                             stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)  # fmt: skip
     deadline = time.monotonic() + 60
-    while not (tmp_path / "bus.log").exists() or (tmp_path / "bus.log").stat().st_size < 100_000:
+
+    def log_bytes() -> int:  # the log grows under its temporary name until the run ends (frac.results_dir)
+        return sum(p.stat().st_size for p in tmp_path.glob(".frac-tmp-*-bus.log"))
+
+    while log_bytes() < 100_000:
         assert time.monotonic() < deadline and proc.poll() is None
         time.sleep(0.1)
+    assert not (tmp_path / "bus.log").exists(), "a log is complete only under its own name"
     proc.send_signal(signal.SIGTERM)
     _, err = proc.communicate(timeout=60)
-    assert proc.returncode == 130 and err.strip().splitlines()[-1] == "frac: interrupted"
+    assert proc.returncode == 130 and err.strip().splitlines()[-1].startswith("frac: interrupted by SIGTERM")
     hil = json.loads((tmp_path / "hil.json").read_text())
     k = hil["completed_cycles"]
     assert 0 < k < 60_000 and hil["error"] == "interrupted"
@@ -149,6 +155,10 @@ def test_sigterm_keeps_the_cycles_done_and_exits_130(tmp_path: Path) -> None:
         assert ts["t_s"].shape == (k,)
     logged = (tmp_path / "bus.log").read_text().splitlines()
     assert len(logged) >= 5 * k, "the log was flushed"
+    run = json.loads((tmp_path / "run.json").read_text())
+    assert (run["status"], run["reason"]) == ("interrupted", "SIGTERM")
+    assert {f["name"] for f in run["files"]} == {"bus.log", "timeseries_frac-fixed.npz", "metrics.json", "hil.json"}
+    assert not list(tmp_path.glob(".frac-tmp-*")), "no temporary file is left"
 
 
 def test_realtime_on_the_virtual_bus_reports_its_figures(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
@@ -184,3 +194,34 @@ def test_ecu_status_figure_shows_the_bus_per_corner(calibration) -> None:
     for j, line in enumerate(fig.axes[0].get_lines()):
         np.testing.assert_array_equal(line.get_ydata(), s["force_commanded_n"][:, 0, j])
     assert np.max(np.abs(s["force_commanded_n"])) > 50.0  # the ramp loads the actuators
+
+
+def _log_times(path: Path) -> list[float]:
+    return [float(line.split(")", 1)[0][1:]) for line in path.read_text().splitlines()]
+
+
+def test_bus_log_timestamps_never_go_back_under_a_flood(tmp_path: Path) -> None:
+    # lockstep: 1500 frames in a 1 ms cycle used to spill past the next cycle's first frame (time going back)
+    assert cli.main(["hil", "--duration", "0.01", "--fault", "flood:t=0-,per_cycle=1500", "--no-plots", "--quiet",
+                     "--out", str(tmp_path / "lockstep")]) == 0  # fmt: skip
+    times = _log_times(tmp_path / "lockstep" / "bus.log")
+    assert len(times) > 15_000 and all(b >= a for a, b in itertools.pairwise(times))
+    assert max(times) < 0.010, "every frame stays inside its cycle"
+    # real time: frames received before others were logged used to carry their earlier receive time
+    assert cli.main(["hil", "--timing", "realtime", "--time-scale", "0.2", "--duration", "0.03", "--fault",
+                     "flood:t=0-,per_cycle=300", "--no-plots", "--quiet", "--out", str(tmp_path / "rt")]) == 0
+    times = _log_times(tmp_path / "rt" / "bus.log")
+    assert all(b >= a for a, b in itertools.pairwise(times))
+    hil = json.loads((tmp_path / "rt" / "hil.json").read_text())
+    assert hil["harness"]["log_timestamps_held"] >= 0 and hil["harness"]["flood_frames"] == 30 * 300
+
+
+def test_the_smallest_accepted_out_of_range_value_really_faults_the_corner(calibration) -> None:
+    from frac.hil import HilConfig, parse_fault, run_hil
+    from frac.road import make_road
+
+    fault = parse_fault("out_of_range:corner=FR,cycles=50-51,value=0.160003")  # just past 0.16 m once encoded
+    hil = run_hil(calibration, HilConfig(road=make_road("ramp", calibration.vehicle, start_m=0.0), duration_s=0.1,
+                                         faults=[fault]))  # fmt: skip
+    assert hil.reference_counters.get("out_of_range", hil.ecu_counters.get("out_of_range")) == 1
+    assert np.all(hil.forces_raw[50:60, 1] == 0) and hil.forces_raw[49, 1] != 0
