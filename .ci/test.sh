@@ -82,7 +82,7 @@ coverage_sil_library() { # the --coverage libfrac_sil.so of build/ci-gcc (built 
 stage_python() {
   local lib
   lib=$(coverage_sil_library) || return 1
-  rm -f build/coverage/python.json .coverage
+  mkdir -p build/coverage && rm -f build/coverage/python.json build/coverage/.coverage
   FRAC_SIL_LIBRARY=$lib COVERAGE_FILE=build/coverage/.coverage "$PY" -m pytest -q -p no:cacheprovider \
     --cov=frac --cov-report=json:build/coverage/python.json --cov-report=html:build/coverage/python-html \
     tests/python
