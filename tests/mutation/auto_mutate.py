@@ -193,7 +193,7 @@ def _run(cmd: list[str], timeout: float, env: dict[str, str] | None = None) -> t
 class Rig:
     """The copied tree and its build: one configure, incremental builds per mutant."""
 
-    def __init__(self, jobs: int, mutated_files: set[str]) -> None:
+    def __init__(self, jobs: int, mutated_files: set[str], targets: list[str]) -> None:
         self.jobs = jobs
         files = subprocess.run(["git", "ls-files", "-z"], capture_output=True, cwd=ROOT, check=True).stdout
         for rel in filter(None, files.decode().split("\0")):
@@ -209,7 +209,8 @@ class Rig:
         if not (BUILD / "CMakeCache.txt").exists():
             subprocess.run(["cmake", "-S", str(TREE), "-B", str(BUILD), "-DCMAKE_BUILD_TYPE=Debug",
                             "-DCMAKE_C_COMPILER=gcc"], check=True, capture_output=True)  # fmt: skip
-        rc, out, _ = _run(["cmake", "--build", str(BUILD), "-j", str(jobs)], 1800)
+        self.targets = [a for t in targets for a in ("--target", t)]  # empty: everything
+        rc, out, _ = _run(["cmake", "--build", str(BUILD), "-j", str(jobs), *self.targets], 1800)
         if rc != 0:
             raise SystemExit(f"auto_mutate: the unmutated tree does not build:\n{out[-2000:]}")
         self.baseline: dict[str, float] = {}
@@ -269,7 +270,7 @@ class Rig:
         return "KILLED", (f"timeout after {timeout:.0f} s" if rc == 124 else why)
 
     def restore(self) -> None:
-        _run(["cmake", "--build", str(BUILD), "-j", str(self.jobs)], 1800)
+        _run(["cmake", "--build", str(BUILD), "-j", str(self.jobs), *self.targets], 1800)
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -335,7 +336,12 @@ def main(argv: list[str] | None = None) -> int:
         print("auto_mutate: another run holds build/mutation/.lock; waiting for it", file=sys.stderr, flush=True)
         fcntl.flock(lock, fcntl.LOCK_EX)
     t0 = time.monotonic()
-    rig = Rig(args.jobs, {m.file for m in mutants})
+    used = [g for g in groups if any(m.group == g.name for m in mutants)]
+    targets: list[str] = []  # the initial build: every target the groups need (any group without a list: all)
+    if all(g.targets for g in used):
+        sil = {"frac_sil"} if any(g.pytest for g in used) else set()
+        targets = sorted({t for g in used for t in g.targets} | sil)
+    rig = Rig(args.jobs, {m.file for m in mutants}, targets)
     results = []
     try:
         for i, m in enumerate(mutants, 1):
