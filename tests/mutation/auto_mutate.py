@@ -25,7 +25,7 @@ run, and the file is put back. Verdicts:
 
   KILLED     a test failed (or timed out: the timeout is 10x the unmutated run, at least 30 s)
   SURVIVED   every test passed: a missing test, or an equivalent mutant (then say so in survivors.toml)
-  BROKEN     does not compile (not counted in the score)
+  BROKEN     does not compile (not counted in the score; the tree is built without -Werror)
 
 A survivor listed in tests/mutation/survivors.toml with a reason is EXPLAINED and does not fail the run.
 Score = killed / (killed + survived). Exit 0 when every compiled mutant is killed or explained, 1
@@ -190,6 +190,14 @@ def _run(cmd: list[str], timeout: float, env: dict[str, str] | None = None) -> t
     return res.returncode, res.stdout + res.stderr, time.monotonic() - t0
 
 
+def tree_patch(rel: str, data: bytes) -> bytes:
+    """The tree's copy of a file: warnings stay on, but not as errors (a mutant such as `a && b || c` draws
+    -Wparentheses; it must be tested, not reported as not compiling)."""
+    if rel == "firmware/cmake/frac_build_flags.cmake":
+        return data.replace(b"\n    -Werror\n", b"\n")
+    return data
+
+
 class Rig:
     """The copied tree and its build: one configure, incremental builds per mutant."""
 
@@ -200,9 +208,10 @@ class Rig:
             src, dst = ROOT / rel, TREE / rel
             if not src.is_file():
                 continue
-            if not dst.exists() or dst.read_bytes() != src.read_bytes():
+            data = tree_patch(rel, src.read_bytes())
+            if not dst.exists() or dst.read_bytes() != data:
                 dst.parent.mkdir(parents=True, exist_ok=True)
-                shutil.copyfile(src, dst)  # a new mtime: make rebuilds what a killed run left mutated
+                dst.write_bytes(data)  # a new mtime: make rebuilds what a killed run left mutated
                 shutil.copymode(src, dst)
         for rel in mutated_files:  # a killed earlier run may have left objects built from a mutant
             os.utime(TREE / rel)
