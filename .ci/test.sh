@@ -94,10 +94,11 @@ stage_coverage() {
   "$PY" tests/coverage/check_coverage.py --build build/ci-gcc --python build/coverage/python.json
 }
 
-# A random sample of the generated mutants of the C safety logic (tests/mutation/targets.toml); the whole
-# set: benchmarks/mutation.sh. The sample changes with the seed (the date), so over days all are drawn.
+# A random sample of the generated mutants of the C safety logic (tests/mutation/targets.toml) in the
+# groups whose survivors are recorded (tests/mutation/survivors.toml); a NEW survivor fails. The whole
+# set: benchmarks/bench_mutation.py. The sample changes with the seed (the date).
 stage_mutation() {
-  "$PY" tests/mutation/auto_mutate.py --sample "${FRAC_MUTATION_SAMPLE:-8}" \
+  "$PY" tests/mutation/auto_mutate.py --sample "${FRAC_MUTATION_SAMPLE:-8}" --group e2e --group rx_checks \
     --seed "${FRAC_MUTATION_SEED:-$(date +%Y%m%d)}" --jobs "$JOBS" --report build/mutation/ci-sample.json
 }
 

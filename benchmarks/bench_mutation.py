@@ -4,8 +4,9 @@
     .venv/bin/python benchmarks/bench_mutation.py [--group NAME ...] [--jobs N]
 
 Runs tests/mutation/auto_mutate.py over all generated mutants (several seconds each: an incremental build
-and the guarding tests), writes build/mutation/full.json and prints the score per group, the survivors that
-tests/mutation/survivors.toml does not explain, and the run time. Exit status: auto_mutate's.
+and the guarding tests), writes build/mutation/full.json and prints the score per group (new / known open /
+equivalent survivors, tests/mutation/survivors.toml), every survivor that is not equivalent, and the run
+time. Exit status: auto_mutate's.
 """
 
 from __future__ import annotations
@@ -34,14 +35,15 @@ def main() -> int:
     per: dict[str, dict[str, int]] = defaultdict(lambda: defaultdict(int))
     for m in doc["mutants"]:
         per[m["group"]][m["verdict"]] += 1
-    print(f"\n{'group':<20} {'killed':>7} {'survived':>9} {'explained':>10} {'broken':>7} {'score':>7}")
+    print(f"\n{'group':<20} {'killed':>7} {'new':>5} {'open':>5} {'equiv':>6} {'broken':>7} {'score':>7}")
     for g, n in sorted(per.items()):
-        scored = n["KILLED"] + n["SURVIVED"] + n["EXPLAINED"]
+        scored = n["KILLED"] + n["SURVIVED"] + n["OPEN"] + n["EXPLAINED"]
         score = 100 * n["KILLED"] / scored if scored else 100.0
-        print(f"{g:<20} {n['KILLED']:>7} {n['SURVIVED']:>9} {n['EXPLAINED']:>10} {n['BROKEN']:>7} {score:>6.1f}%")
+        row = f"{n['KILLED']:>7} {n['SURVIVED']:>5} {n['OPEN']:>5} {n['EXPLAINED']:>6} {n['BROKEN']:>7}"
+        print(f"{g:<20} {row} {score:>6.1f}%")
     for m in doc["mutants"]:
-        if m["verdict"] == "SURVIVED":
-            print(f"SURVIVED {m['id']} {m['file']}:{m['line']} {m['old']!r} -> {m['new']!r}")
+        if m["verdict"] in ("SURVIVED", "OPEN"):
+            print(f"{m['verdict']} {m['id']} {m['file']}:{m['line']} {m['old']!r} -> {m['new']!r}")
     return rc
 
 

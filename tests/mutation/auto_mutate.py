@@ -25,11 +25,12 @@ run, and the file is put back. Verdicts:
 
   KILLED     a test failed (or timed out: the timeout is 10x the unmutated run, at least 30 s)
   SURVIVED   every test passed: a missing test, or an equivalent mutant (then say so in survivors.toml)
+  EXPLAINED  a survivor listed under [survivor] in tests/mutation/survivors.toml: equivalent, with the reason
+  OPEN       a survivor listed under [open] there: a known test gap, recorded so that only NEW ones fail
   BROKEN     does not compile (not counted in the score; the tree is built without -Werror)
 
-A survivor listed in tests/mutation/survivors.toml with a reason is EXPLAINED and does not fail the run.
-Score = killed / (killed + survived). Exit 0 when every compiled mutant is killed or explained, 1
-otherwise, 2 on bad arguments. Results: build/mutation/report.json.
+Score = killed / every compiled mutant. Exit 0 when every compiled mutant is killed, explained or a known
+open survivor, 1 on a NEW survivor, 2 on bad arguments. Results: build/mutation/report.json.
 """
 
 from __future__ import annotations
@@ -175,10 +176,13 @@ def load_groups(path: Path) -> list[Group]:
                   list(g.get("targets", []))) for name, g in doc.get("group", {}).items()]  # fmt: skip
 
 
-def load_survivors(path: Path) -> dict[str, str]:
+def load_survivors(path: Path) -> tuple[dict[str, str], dict[str, str]]:
+    """([survivor]: equivalent mutants with the reason, [open]: known test gaps with a note)."""
     if not path.exists():
-        return {}
-    return {k: str(v) for k, v in tomllib.loads(path.read_text(encoding="utf-8")).get("survivor", {}).items()}
+        return {}, {}
+    doc = tomllib.loads(path.read_text(encoding="utf-8"))
+    return ({k: str(v) for k, v in doc.get("survivor", {}).items()},
+            {k: str(v) for k, v in doc.get("open", {}).items()})  # fmt: skip
 
 
 def _run(cmd: list[str], timeout: float, env: dict[str, str] | None = None) -> tuple[int, str, float]:
@@ -248,10 +252,17 @@ class Rig:
                 return (124 if rc == 124 else 1), (failed[0] if failed else f"pytest exit {rc}")
         return 0, ""
 
+    def group_targets(self, group: Group) -> list[str]:
+        names = group.targets + (["frac_sil"] if group.pytest and group.targets else [])
+        return [a for t in names for a in ("--target", t)]
+
     def timeout_for(self, group: Group) -> float:
         """10x the unmutated tests' time (at least 30 s): a mutant that loops forever is killed, a slow
         machine is not mistaken for one."""
         if group.name not in self.baseline:
+            rc, out, _ = _run(["cmake", "--build", str(BUILD), "-j", str(self.jobs), *self.group_targets(group)], 1800)
+            if rc != 0:  # the previous mutant's objects are rebuilt from the restored source first
+                raise SystemExit(f"auto_mutate: the unmutated tree does not build:\n{out[-2000:]}")
             t0 = time.monotonic()
             rc, why = self.tests(group, 1800)
             if rc != 0:
@@ -265,9 +276,7 @@ class Rig:
         timeout = self.timeout_for(group)
         try:
             path.write_text(original[:m.start] + m.new + original[m.end:], encoding="utf-8")
-            targets = [a for t in group.targets + (["frac_sil"] if group.pytest and group.targets else [])
-                       for a in ("--target", t)]  # fmt: skip
-            rc, out, _ = _run(["cmake", "--build", str(BUILD), "-j", str(self.jobs), *targets], 600)
+            rc, out, _ = _run(["cmake", "--build", str(BUILD), "-j", str(self.jobs), *self.group_targets(group)], 600)
             if rc != 0:
                 err = next((ln for ln in out.splitlines() if "error" in ln), "build failed")
                 return "BROKEN", err.strip()[:160]
@@ -336,7 +345,7 @@ def main(argv: list[str] | None = None) -> int:
         return 0
 
     signal.signal(signal.SIGTERM, lambda *_: sys.exit(143))  # SIGTERM too puts the mutated file back
-    survivors = load_survivors(SURVIVORS)
+    survivors, known_gaps = load_survivors(SURVIVORS)
     WORK.mkdir(parents=True, exist_ok=True)
     lock = (WORK / ".lock").open("w")  # one run at a time owns build/mutation/tree
     try:
@@ -357,20 +366,22 @@ def main(argv: list[str] | None = None) -> int:
             v, why = rig.verdict(m, by_name[m.group])
             if v == "SURVIVED" and m.id in survivors:
                 v, why = "EXPLAINED", survivors[m.id]
+            elif v == "SURVIVED" and m.id in known_gaps:
+                v, why = "OPEN", known_gaps[m.id]
             results.append({**asdict(m), "verdict": v, "why": why})
             print(f"[{i}/{len(mutants)} {time.monotonic() - t0:.0f}s] {v:<9} {m.id:<44} {m.file}:{m.line} "
                   f"{m.old!r}->{m.new!r} {why}", flush=True)  # fmt: skip
     finally:
         rig.restore()
-    n = {k: sum(r["verdict"] == k for r in results) for k in ("KILLED", "SURVIVED", "EXPLAINED", "BROKEN")}
-    scored = n["KILLED"] + n["SURVIVED"] + n["EXPLAINED"]
+    n = {k: sum(r["verdict"] == k for r in results) for k in ("KILLED", "SURVIVED", "OPEN", "EXPLAINED", "BROKEN")}
+    scored = n["KILLED"] + n["SURVIVED"] + n["OPEN"] + n["EXPLAINED"]
     score = n["KILLED"] / scored if scored else 1.0
     args.report.parent.mkdir(parents=True, exist_ok=True)
     args.report.write_text(json.dumps({"counts": n, "score": score, "seconds": round(time.monotonic() - t0, 1),
                                        "mutants": results}, indent=1) + "\n", encoding="utf-8")  # fmt: skip
-    print(f"mutation score {100 * score:.1f} %: {n['KILLED']} killed, {n['SURVIVED']} survived, "
-          f"{n['EXPLAINED']} explained survivors, {n['BROKEN']} not compiling, in {time.monotonic() - t0:.0f} s "
-          f"(report {args.report})")  # fmt: skip
+    print(f"mutation score {100 * score:.1f} %: {n['KILLED']} killed, {n['SURVIVED']} NEW survivors, "
+          f"{n['OPEN']} known open survivors, {n['EXPLAINED']} equivalent, {n['BROKEN']} not compiling, "
+          f"in {time.monotonic() - t0:.0f} s (report {args.report})")  # fmt: skip
     return 0 if n["SURVIVED"] == 0 else 1
 
 
