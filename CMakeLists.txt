@@ -102,6 +102,17 @@ if(CMAKE_SYSTEM_NAME STREQUAL "Linux" AND NOT CMAKE_CROSSCOMPILING)
     add_subdirectory(firmware/ports/linux)
 endif()
 
+# --- Python wheel (scikit-build-core, pyproject.toml): what `pip install .` puts into frac/_native ---
+# The SIL library, frac-ecu and the contract DBC, as package data that frac._resources finds through
+# importlib.resources. One regular file each (no soname symlinks: a wheel cannot carry them).
+if(SKBUILD AND NOT CMAKE_CROSSCOMPILING)
+    install(FILES $<TARGET_FILE:frac_sil> DESTINATION frac/_native RENAME libfrac_sil.so COMPONENT frac_python)
+    if(TARGET frac-ecu)
+        install(PROGRAMS $<TARGET_FILE:frac-ecu> DESTINATION frac/_native COMPONENT frac_python)
+    endif()
+    install(FILES ${PROJECT_SOURCE_DIR}/dbc/frac.dbc DESTINATION frac/_native COMPONENT frac_python)
+endif()
+
 message(STATUS "FRAC: ${CMAKE_C_COMPILER_ID} ${CMAKE_C_COMPILER_VERSION}, build type ${CMAKE_BUILD_TYPE}, "
                "no-float flags '${FRAC_NOFLOAT_FLAGS}', sanitize ${FRAC_SANITIZE}, "
                "cross ${CMAKE_CROSSCOMPILING}")

@@ -1,12 +1,13 @@
 """The FRAC CAN contract in Python: the DBC, its checks, and frame encode/decode helpers.
 
-One source of truth: ``dbc/frac.dbc`` in the repository (docs/can-contract.md). It is
-not copied into the package. :func:`default_dbc_path` finds it, in this order:
+One source of truth: ``dbc/frac.dbc`` in the repository (docs/can-contract.md); a wheel carries
+a copy made at build time (``frac/_native/frac.dbc``). :func:`default_dbc_path` finds it, in this order:
 
 1. the environment variable ``FRAC_DBC`` (a file path);
 2. ``<repo>/dbc/frac.dbc`` next to this source tree (editable install, or run from source);
-3. ``dbc/frac.dbc`` in the current directory or any parent (non-editable install used
-   inside a checkout, as CI does).
+3. the copy an installed wheel carries (:mod:`frac._resources`);
+4. ``dbc/frac.dbc`` in the current directory or any parent (a package without the copy, used
+   inside a checkout).
 
 Every helper also takes an explicit ``dbc_path``.
 
@@ -33,6 +34,7 @@ from typing import Any
 import cantools
 from cantools.database.can import Database, Message, Signal
 
+from frac._resources import packaged_file
 from frac.corners import CORNERS
 from frac.crc8 import frame_crc
 
@@ -71,7 +73,7 @@ class Mode(enum.IntEnum):
 
 
 def default_dbc_path() -> Path:
-    """Locate ``dbc/frac.dbc`` (FRAC_DBC, then the source tree, then cwd and its parents)."""
+    """Locate ``dbc/frac.dbc`` (FRAC_DBC, the source tree, the installed copy, then cwd and its parents)."""
     env = os.environ.get(DBC_ENV_VAR)
     if env:
         path = Path(env)
@@ -79,6 +81,9 @@ def default_dbc_path() -> Path:
             raise CanContractError(f"{DBC_ENV_VAR}={env} is not a file")
         return path
     candidates = [_SOURCE_TREE_DBC]
+    packaged = packaged_file("frac.dbc")
+    if packaged is not None:
+        candidates.append(packaged)
     cwd = Path.cwd().resolve()
     candidates += [d / "dbc" / "frac.dbc" for d in (cwd, *cwd.parents)]
     for path in candidates:
@@ -102,7 +107,8 @@ _SOURCE_TREE_KEY: tuple[str | None, str] = (None, "")
 
 @functools.cache
 def _source_tree_has_dbc() -> bool:
-    return _SOURCE_TREE_DBC.is_file()
+    """True when the DBC sits at a fixed place (source tree or installed copy), found before the cwd."""
+    return _SOURCE_TREE_DBC.is_file() or packaged_file("frac.dbc") is not None
 
 
 def load_database(dbc_path: str | Path | None = None) -> Database:

@@ -3,7 +3,8 @@
 The binary is found in this order: an explicit path (``frac hil --ecu PATH``), the environment
 variable ``FRAC_ECU``, else ``build/host/firmware/ports/linux/frac-ecu`` of the repository,
 configured and built with CMake on demand (``cmake -S . -B build/host``, target ``frac-ecu``)
-when it is missing or older than a firmware source.
+when it is missing or older than a firmware source; outside a source checkout, the ``frac-ecu`` an
+installed wheel carries (``frac/_native``, :mod:`frac._resources`).
 
 :class:`EcuProcess` starts ``frac-ecu --channel CH`` (lockstep), waits for its start-up line on
 stderr (printed after the socket is bound, so no frame sent afterwards is missed), and reports
@@ -23,6 +24,7 @@ import time
 from pathlib import Path
 from typing import IO
 
+from frac._resources import in_source_checkout, packaged_file
 from frac.codegen import REPO_ROOT
 from frac.hil.errors import EcuError
 from frac.sil.library import cmake_build_target, newest_source_mtime
@@ -55,6 +57,11 @@ def find_ecu(path: Path | None = None, build: bool = True) -> Path:
         if not os.access(explicit, os.X_OK):
             raise EcuError(f"ECU binary {explicit} is not executable")
         return explicit
+    if not in_source_checkout():
+        packaged = packaged_file(ECU_IN_BUILD.name)
+        if packaged is None:
+            raise EcuError(f"this frac installation carries no frac-ecu: pass --ecu PATH or set {ECU_ENV_VAR}")
+        return packaged
     default = DEFAULT_BUILD_DIR / ECU_IN_BUILD
     stale = not default.is_file() or default.stat().st_mtime < newest_source_mtime(SOURCE_DIRS, _SOURCE_SUFFIXES)
     if build and stale:

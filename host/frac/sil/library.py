@@ -3,9 +3,10 @@
 The library is found in this order:
 
 1. the environment variable ``FRAC_SIL_LIBRARY`` (path of a built ``libfrac_sil.so``);
-2. ``build/sil/libfrac_sil.so`` in the repository, (re)built on demand with CMake
-   (``cmake -S . -B build/sil -DFRAC_BUILD_TESTS=OFF``, target ``frac_sil``) when it is missing
-   or older than a firmware source.
+2. in a source checkout, ``build/sil/libfrac_sil.so`` in the repository, (re)built on demand with
+   CMake (``cmake -S . -B build/sil -DFRAC_BUILD_TESTS=OFF``, target ``frac_sil``) when it is missing
+   or older than a firmware source;
+3. in an installed wheel, ``frac/_native/libfrac_sil.so`` (package data, :mod:`frac._resources`).
 
 At load the library's exported layout table (``frac_abi_*``) is compared with
 :func:`~frac.sil.abi.expected_abi`; any difference raises :class:`SilLayoutError`.
@@ -21,6 +22,7 @@ from collections.abc import Callable, Iterable, Mapping
 from dataclasses import dataclass
 from pathlib import Path
 
+from frac._resources import in_source_checkout, packaged_file
 from frac.codegen import REPO_ROOT
 from frac.codegen.calibration_header import ABI_VERSION
 from frac.sil.abi import expected_abi
@@ -89,13 +91,22 @@ def build_library(build_dir: Path = DEFAULT_BUILD_DIR) -> Path:
 
 
 def find_library(build: bool = True) -> Path:
-    """Path of libfrac_sil.so: ``$FRAC_SIL_LIBRARY``, else build/sil (built or rebuilt if stale and ``build``)."""
+    """Path of libfrac_sil.so: ``$FRAC_SIL_LIBRARY``, else build/sil (built or rebuilt if stale and ``build``)
+    in a source checkout, else the copy an installed wheel carries."""
     env = os.environ.get(LIBRARY_ENV_VAR)
     if env:
         path = Path(env)
         if not path.is_file():
             raise SilError(f"{LIBRARY_ENV_VAR}={env} is not a file")
         return path
+    if not in_source_checkout():
+        packaged = packaged_file(LIBRARY_NAME)
+        if packaged is None:
+            raise SilError(
+                f"this frac installation carries no {LIBRARY_NAME}: reinstall it from a wheel or sdist "
+                f"(pip install frac builds it) or set {LIBRARY_ENV_VAR}"
+            )
+        return packaged
     path = DEFAULT_BUILD_DIR / LIBRARY_NAME
     if build and (not path.is_file() or path.stat().st_mtime < newest_source_mtime(SOURCE_DIRS)):
         return build_library(DEFAULT_BUILD_DIR)
