@@ -398,6 +398,7 @@ def _cmd_hil(args: argparse.Namespace) -> int:
     import signal
 
     from frac.hil import HilConfig, HilError, HilRunError, parse_fault, parse_tester_action, run_hil
+    from frac.hil.bus import BusOptions, parse_bus_kwargs
     from frac.hil.results import hil_metrics, write_hil_results
     from frac.report import metrics_table
     from frac.sil.library import SilError
@@ -413,10 +414,17 @@ def _cmd_hil(args: argparse.Namespace) -> int:
     if args.external_ecu and args.ecu is not None:
         raise CliError("--ecu PATH starts frac-ecu; --external-ecu uses one already on the bus: give one of them")
     ecu_kind = "external" if args.external_ecu else ("process" if args.ecu is not None else None)
+    if not args.fd:
+        raise CliError("--no-fd: every frame of the contract (dbc/frac.dbc) is CAN FD; use an adapter that has it")
+    try:
+        bus_options = BusOptions(args.bitrate, args.data_bitrate, parse_bus_kwargs(args.bus_kwargs))
+    except HilError as exc:
+        raise CliError(str(exc)) from None
     out_dir = _prepare_out(args.out)
     try:
         cfg = HilConfig(
             road=road, duration_s=duration, interface=args.interface, channel=args.channel, ecu=ecu_kind,
+            bus_options=bus_options,
             ecu_path=args.ecu, reference=args.reference, timing=args.timing, time_scale=args.time_scale,
             response_timeout_s=args.response_timeout, faults=[parse_fault(f) for f in args.fault or ()],
             tester=[parse_tester_action(t) for t in args.tester or ()], imperfections=_imperfections(args),
@@ -614,8 +622,27 @@ def _add_hil_parser(sub: Any) -> None:
         ),
         formatter_class=argparse.ArgumentDefaultsHelpFormatter,
     )
-    p.add_argument("--interface", choices=("virtual", "socketcan"), default="virtual", help="python-can interface")
-    p.add_argument("--channel", default="vcan0", help="CAN channel (socketcan: a CAN FD interface, mtu 72)")
+    from frac.hil.bus import INTERFACES
+
+    bus = p.add_argument_group("CAN bus (python-can; adapters and bench wiring: docs/hil.md)")
+    bus.add_argument("--interface", choices=INTERFACES, default="virtual", metavar="NAME",
+                     help="python-can interface: virtual, socketcan, pcan, kvaser, vector, gs_usb, slcan, ... (any of "
+                          f"{', '.join(INTERFACES[3:])}), or 'config' for python-can's configuration (~/.canrc, "
+                          "$CAN_INTERFACE/$CAN_CHANNEL); an adapter other than socketcan talks to the bench's ECU "
+                          "(--external-ecu is implied)")  # fmt: skip
+    bus.add_argument("--channel", default="vcan0",
+                     help="CAN channel: vcan0/can0 (socketcan), PCAN_USBBUS1 (pcan), 0 (kvaser, vector, gs_usb), "
+                          "/dev/ttyACM0 (slcan)")  # fmt: skip
+    bus.add_argument("--bitrate", type=int, default=None, metavar="BIT/S",
+                     help="arbitration bit rate for adapters that set it (the contract: 1000000); default: the "
+                          "adapter's or the configuration's")  # fmt: skip
+    bus.add_argument("--data-bitrate", type=int, default=None, metavar="BIT/S",
+                     help="CAN FD data-phase bit rate (the contract: 4000000)")
+    bus.add_argument("--fd", action=argparse.BooleanOptionalAction, default=True,
+                     help="open the adapter in CAN FD mode; the contract's frames are CAN FD, so --no-fd is refused")
+    bus.add_argument("--bus-kwargs", nargs="+", metavar="KEY=VALUE", default=None,
+                     help="interface keywords passed to python-can's can.Bus, e.g. --bus-kwargs app_name=FRAC "
+                          "serial=1234 (vector), sjw_abr=8 (pcan); values cast as python-can does")  # fmt: skip
     p.add_argument("--ecu", type=Path, metavar="PATH", default=None,
                    help="frac-ecu binary to start (socketcan); default there: FRAC_ECU or the CMake build's "
                         "build/host/firmware/ports/linux/frac-ecu, built on demand")  # fmt: skip
@@ -639,8 +666,9 @@ def _add_hil_parser(sub: Any) -> None:
     _add_road_options(p)
     p.add_argument("--out", type=Path, default=Path("results/hil"), metavar="DIR", help="output folder")
     p.add_argument("--format", choices=("npz", "csv"), default="npz", help="time-series file format")
-    p.add_argument("--log-format", choices=("log", "asc", "blf", "none"), default="log",
-                   help="bus log DIR/bus.<fmt>: candump .log, Vector ASC or BLF, or none")  # fmt: skip
+    p.add_argument("--log-format", choices=("log", "asc", "blf", "mf4", "none"), default="log",
+                   help="bus log DIR/bus.<fmt>: candump .log, Vector ASC or BLF, ASAM MF4 (needs asammdf), or none; "
+                        "stamped wall-clock start + simulated time")  # fmt: skip
     p.add_argument("--no-plots", action="store_true", help="skip the PNG plots")
     p.add_argument("--quiet", action="store_true", help="no progress output")
     _add_calibration_option(p)

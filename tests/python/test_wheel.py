@@ -54,12 +54,13 @@ def installed(tmp_path_factory: pytest.TempPathFactory) -> tuple[Path, Path]:
     assert r.returncode == 0, r.stderr[-2000:]
     (wheel,) = dist.glob("frac-*.whl")
     venv = tmp / "venv"
-    r = _run([sys.executable, "-m", "venv", venv], tmp)
+    r = _run([sys.executable, "-m", "venv", "--without-pip", venv], tmp)  # the checkout's pip installs into it
     assert r.returncode == 0, r.stderr
     site = Path(_run([venv / "bin" / "python", "-c", "import sysconfig; print(sysconfig.get_paths()['purelib'])"],
                      tmp).stdout.strip())  # fmt: skip
     (site / "zz_frac_test_deps.pth").write_text(sysconfig.get_paths()["purelib"] + "\n")
-    r = _run([venv / "bin" / "python", "-m", "pip", "install", "-q", "--no-deps", "--no-index", wheel], tmp)
+    r = _run([sys.executable, "-m", "pip", "--python", venv / "bin" / "python", "install", "-q", "--no-deps",
+              "--no-index", wheel], tmp)  # fmt: skip
     assert r.returncode == 0, r.stderr[-2000:]
     work = tmp / "elsewhere"
     work.mkdir()

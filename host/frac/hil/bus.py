@@ -1,8 +1,11 @@
-"""Opening the HIL bus (python-can ``virtual`` or ``socketcan``, CAN FD) and logging all its traffic.
+"""Opening the HIL bus (any python-can interface, CAN FD) and logging all its traffic.
 
 ``virtual`` is python-can's in-process bus: every ``Bus`` object on the same channel name
 receives what the others send, synchronously in the sender's thread. ``socketcan`` is a
-kernel interface (``vcan0``, a real ``can0``); it must be CAN FD (mtu 72) and up.
+kernel interface (``vcan0``, a real ``can0``); it must be CAN FD (mtu 72) and up. Every other
+interface python-can knows (``pcan``, ``kvaser``, ``vector``, ``gs_usb``, ``slcan``, ...) is opened
+with :class:`BusOptions` (bit rates, interface keywords); ``config`` takes interface, channel
+and bit rates from python-can's own configuration (``~/.canrc``, ``$CAN_INTERFACE``, ...).
 
 :class:`BusLog` writes every frame the harness sends (``T``) and receives (``R``) through
 python-can's writers: candump ``.log`` (read by can-utils and ``cantools decode``), Vector
@@ -12,14 +15,20 @@ python-can's writers: candump ``.log`` (read by can-utils and ``cantools decode`
 from __future__ import annotations
 
 import errno
+import time
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass, field
 from pathlib import Path
+from typing import Any
 
 import can
+import can.util
 
 from frac.hil.errors import BusError
 
-INTERFACES = ("virtual", "socketcan")
-LOG_FORMATS = ("log", "asc", "blf")
+FROM_CONFIG = "config"  # --interface config: python-can's configuration files and environment
+INTERFACES = ("virtual", "socketcan", FROM_CONFIG, *sorted(set(can.VALID_INTERFACES) - {"virtual", "socketcan"}))
+LOG_FORMATS = ("log", "asc", "blf", "mf4")  # mf4: python-can's MF4Writer, needs asammdf (pip install frac[mf4])
 CANFD_MTU = 72
 IFF_UP = 0x1
 VCAN_HELP = "sudo modprobe vcan; sudo ip link add dev {ch} type vcan; sudo ip link set {ch} mtu 72 up"
@@ -42,17 +51,58 @@ def check_socketcan_interface(channel: str, sys_class_net: Path = Path("/sys/cla
         raise BusError(f"{channel} is down: sudo ip link set {channel} up")
 
 
-def open_bus(interface: str, channel: str) -> can.BusABC:
-    """A CAN FD bus on ``interface`` (``virtual`` or ``socketcan``) and ``channel``; one-line errors."""
+@dataclass(frozen=True)
+class BusOptions:
+    """What python-can needs besides interface and channel to open an adapter (``can.Bus`` keywords).
+
+    ``bitrate``/``data_bitrate``: arbitration and data phase, bit/s (None: the adapter's or the
+    configuration's). ``kwargs``: interface-specific keywords (``--bus-kwargs app_name=X serial=1``),
+    values cast by python-can's own rule (``can.util.cast_from_string``).
+    """
+
+    bitrate: int | None = None
+    data_bitrate: int | None = None
+    kwargs: Mapping[str, Any] = field(default_factory=dict)
+
+    def bus_kwargs(self) -> dict[str, Any]:
+        out: dict[str, Any] = dict(self.kwargs)
+        if self.bitrate is not None:
+            out["bitrate"] = self.bitrate
+        if self.data_bitrate is not None:
+            out["data_bitrate"] = self.data_bitrate
+        return out
+
+    def describe(self) -> str:
+        return ", ".join(f"{k}={v}" for k, v in self.bus_kwargs().items())
+
+
+def parse_bus_kwargs(items: Sequence[str] | None) -> dict[str, Any]:
+    """``KEY=VALUE`` strings to ``can.Bus`` keywords (python-can's casting: ints, floats, booleans)."""
+    out: dict[str, Any] = {}
+    for item in items or ():
+        key, sep, value = item.partition("=")
+        if not sep or not key.strip():
+            raise BusError(f"--bus-kwargs takes KEY=VALUE, got {item!r}")
+        out[key.strip().replace("-", "_")] = can.util.cast_from_string(value.strip())
+    return out
+
+
+def open_bus(interface: str, channel: str, options: BusOptions | None = None) -> can.BusABC:
+    """A CAN FD bus on ``interface`` (any python-can interface, or ``config``) and ``channel``; one-line errors."""
     if interface not in INTERFACES:
-        raise BusError(f"unknown interface {interface!r}; choose one of {', '.join(INTERFACES)}")
-    if not channel:
+        raise BusError(f"unknown interface {interface!r}; python-can knows: {', '.join(INTERFACES)}")
+    if not channel and interface != FROM_CONFIG:
         raise BusError("empty channel name")
+    extra = (options or BusOptions()).bus_kwargs()
     try:
         if interface == "socketcan":
-            bus = can.Bus(interface="socketcan", channel=channel, fd=True)
+            bus = can.Bus(interface="socketcan", channel=channel, fd=True, **extra)
+        elif interface == "virtual":
+            bus = can.Bus(interface="virtual", channel=channel, fd=True, receive_own_messages=False, **extra)
+        elif interface == FROM_CONFIG:  # interface, channel, bit rates from ~/.canrc / $CAN_* (python-can)
+            bus = can.Bus(channel=channel or None, fd=True, **extra)
         else:
-            bus = can.Bus(interface="virtual", channel=channel, fd=True, receive_own_messages=False)
+            bus = can.Bus(interface=interface, channel=channel, fd=True, **extra)
     except OSError as exc:
         if exc.errno == errno.EAFNOSUPPORT:
             raise BusError(
@@ -62,7 +112,7 @@ def open_bus(interface: str, channel: str) -> can.BusABC:
         if exc.errno in (errno.ENODEV, errno.ENXIO):
             raise BusError(f"no CAN interface {channel!r}: {VCAN_HELP.format(ch=channel)}") from None
         raise BusError(f"cannot open {interface} channel {channel}: {exc.strerror or exc}") from None
-    except (can.CanError, ValueError) as exc:
+    except Exception as exc:  # noqa: BLE001 - a vendor driver may raise anything (kvaser: NameError without canlib)
         first = str(exc).splitlines()[0] if str(exc) else type(exc).__name__
         raise BusError(f"cannot open {interface} channel {channel}: {first}") from None
     if interface == "socketcan":
@@ -77,17 +127,25 @@ def open_bus(interface: str, channel: str) -> can.BusABC:
 class BusLog:
     """All bus traffic seen by the harness, through a python-can writer chosen by ``fmt``.
 
-    ``write(msg, timestamp, is_rx)`` sets the frame's timestamp (lockstep runs pass simulated
-    time, real-time runs the wall clock), channel and direction, then writes it. ``close()``
-    flushes; it is safe to call twice.
+    ``write(msg, timestamp, is_rx)`` sets the frame's timestamp (lockstep runs pass
+    ``start_us`` + simulated time, real-time runs the wall clock), channel and direction, then
+    writes it. ``start_us`` is the wall clock when the log was opened (whole microseconds since the
+    epoch), so ASC/BLF/MF4 headers carry the real date and can-utils' ``log2asc`` sees absolute
+    times. ``close()`` flushes; it is safe to call twice.
     """
 
     def __init__(self, path: Path, fmt: str, channel: str) -> None:
         if fmt not in LOG_FORMATS:
             raise BusError(f"unknown log format {fmt!r}; choose one of {', '.join(LOG_FORMATS)}")
+        if fmt == "mf4":
+            try:
+                import asammdf  # noqa: F401 - python-can's MF4Writer imports it
+            except ImportError:
+                raise BusError("--log-format mf4 needs asammdf: pip install 'frac[mf4]' (or asammdf)") from None
         self.path = path.with_suffix(f".{fmt}")
         self.channel = channel
         self.frames = 0
+        self.start_us = round(time.time() * 1e6)
         try:
             self._writer: can.Listener | None = can.Logger(str(self.path))
         except OSError as exc:

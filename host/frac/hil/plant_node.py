@@ -244,8 +244,8 @@ class PlantNode:
             return
         if wall:
             ts = time.time() if not is_rx or not msg.timestamp else msg.timestamp
-        else:  # lockstep: simulated time, frames 1 µs apart in the order the node saw them
-            ts = self._now_us * 1e-6 + self._log_seq * 1e-6
+        else:  # lockstep: wall-clock start + simulated time, frames 1 µs apart in the order the node saw them
+            ts = (self.log.start_us + self._now_us + self._log_seq) * 1e-6
             self._log_seq += 1
         self.log.write(msg, ts, is_rx)
 

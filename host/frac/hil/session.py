@@ -30,7 +30,7 @@ import numpy as np
 
 from frac import current_name
 from frac.calibration import Calibration
-from frac.hil.bus import BusLog, open_bus
+from frac.hil.bus import BusLog, BusOptions, open_bus
 from frac.hil.ecu_process import EcuProcess, ExternalEcu, find_ecu
 from frac.hil.errors import EcuError, HilError
 from frac.hil.faults import Fault, FaultInjector
@@ -66,8 +66,9 @@ class HilConfig:
 
     road: Road
     duration_s: float
-    interface: str = "virtual"
+    interface: str = "virtual"  # any python-can interface, or "config" (~/.canrc, $CAN_INTERFACE)
     channel: str = "vcan0"
+    bus_options: BusOptions = field(default_factory=BusOptions)  # bit rates, interface keywords
     ecu: str | None = None  # in-process | process | external; None: in-process on virtual, process on socketcan
     ecu_path: Path | None = None  # frac-ecu binary (process); None: FRAC_ECU or build/host, built on demand
     reference: bool | None = None  # reference ECU in this process; None: on for process, off for external
@@ -85,7 +86,8 @@ class HilConfig:
     stop: threading.Event | None = None  # set it to end the run at the next cycle (as an interrupt)
 
     def resolved_ecu(self) -> str:
-        kind = self.ecu or ("in-process" if self.interface == "virtual" else "process")
+        default = {"virtual": "in-process", "socketcan": "process"}.get(self.interface, "external")
+        kind = self.ecu or default  # an adapter other than SocketCAN: the bench's real ECU
         kind = current_name(kind, DEPRECATED_ECU_KINDS, "ECU kind")
         if kind not in ECU_KINDS:
             raise HilError(f"unknown ECU kind {kind!r}; choose one of {', '.join(ECU_KINDS)}")
@@ -189,7 +191,7 @@ def run_hil(cal: Calibration, cfg: HilConfig) -> HilResult:
     timings: dict[str, float] = {}
     if kind == "process":
         find_ecu(cfg.ecu_path)  # a missing binary is reported before the bus is touched
-    bus = open_bus(cfg.interface, cfg.channel)
+    bus = open_bus(cfg.interface, cfg.channel, cfg.bus_options)
     log: BusLog | None = None
     node: PlantNode | None = None
     ecu: Any = None
@@ -282,6 +284,7 @@ def _result(
         "n_cars": 1,
         "interface": cfg.interface,
         "channel": cfg.channel,
+        "bus_options": {k: str(v) for k, v in cfg.bus_options.bus_kwargs().items()},
         "ecu": kind,
         "reference_ecu": reference is not None,
         "timing": cfg.timing,
