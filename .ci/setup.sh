@@ -59,4 +59,9 @@ if [[ ! -f $STAMP || pyproject.toml -nt $STAMP || "$(cat "$STAMP")" != "$EXTRAS"
   .venv/bin/python -m pip install -q -e ".[$EXTRAS]"
   echo "$EXTRAS" >"$STAMP"
 fi
+# numba's machine code, compiled now rather than in the first run (about a minute on 2 cores; docs/install.md)
+if ! compgen -G "host/frac/__pycache__/plant.*.nbi" >/dev/null; then
+  log "compiling the simulation with numba (python -m frac.warmup)"
+  .venv/bin/python -m frac.warmup
+fi
 log "ready: $(.venv/bin/python --version), frac $(.venv/bin/python -c 'import frac; print(frac.__version__)')"

@@ -163,10 +163,10 @@ def _load(args: argparse.Namespace) -> Calibration:
     return load_calibration(args.calibration)
 
 
-def _progress(label: str, quiet: bool):
+def _progress(label: str, quiet: bool, simulated_s: float | None = None):
     from frac.simulate import stderr_progress
 
-    return None if quiet else stderr_progress(label)
+    return None if quiet else stderr_progress(label, simulated_s=simulated_s)
 
 
 def _prepare_out(path: Path) -> Path:
@@ -203,7 +203,8 @@ def _cmd_simulate(args: argparse.Namespace) -> int:
     metrics: dict[str, dict[str, float]] = {}
     for name in controllers:
         t0 = time.perf_counter()
-        result = simulate(cal, name, road, duration, imperfections=imperfections, progress=_progress(name, args.quiet))
+        progress = _progress(name, args.quiet, duration)
+        result = simulate(cal, name, road, duration, imperfections=imperfections, progress=progress)
         wall = time.perf_counter() - t0
         results.append(result)
         metrics[name] = result.metrics()
@@ -358,22 +359,26 @@ def _cmd_compare(args: argparse.Namespace) -> int:
 
     left, left_series = _load_run_dir(args.a)
     right, right_series = _load_run_dir(args.b)
-    common = [name for name in left if name in right]
-    if not common:
-        raise CliError(f"no controller is in both {args.a} and {args.b}")
+    from frac.pairing import pair_controllers
+
+    pairs, notes = pair_controllers(left, right)
+    if not pairs:
+        raise CliError(f"no controller is in both {args.a} ({', '.join(left)}) and {args.b} ({', '.join(right)})")
+    for note in notes:
+        print(f"frac: note: {note}", file=sys.stderr)
     worst = 0.0
-    for name in common:
-        table = {f"{name} ({args.a.name})": left[name], f"{name} ({args.b.name})": right[name]}
+    for name, rname in pairs:
+        table = {f"{name} ({args.a.name})": left[name], f"{rname} ({args.b.name})": right[rname]}
         print(metrics_table(table, HEADLINE_KEYS))
         rel = [
-            abs(right[name][k] - left[name][k]) / abs(left[name][k])
+            abs(right[rname][k] - left[name][k]) / abs(left[name][k])
             for k in HEADLINE_KEYS
-            if isinstance(left[name].get(k), (int, float)) and isinstance(right[name].get(k), (int, float))
+            if isinstance(left[name].get(k), (int, float)) and isinstance(right[rname].get(k), (int, float))
             and abs(left[name][k]) > 1e-9
         ]  # fmt: skip
         worst = max([worst, *rel])
-        if name in left_series and name in right_series:
-            with np.load(left_series[name]) as fa, np.load(right_series[name]) as fb:
+        if name in left_series and rname in right_series:
+            with np.load(left_series[name]) as fa, np.load(right_series[rname]) as fb:
                 for sig in ("force_applied_n", "bounce_m"):
                     if sig in fa and sig in fb:
                         n = min(len(fa[sig]), len(fb[sig]))
@@ -429,7 +434,7 @@ def _cmd_hil(args: argparse.Namespace) -> int:
             response_timeout_s=args.response_timeout, faults=[parse_fault(f) for f in args.fault or ()],
             tester=[parse_tester_action(t) for t in args.tester or ()], imperfections=_imperfections(args),
             log_path=None if args.log_format == "none" else out_dir / "bus", log_format=args.log_format,
-            progress=_progress("hil", args.quiet), stop=stop,
+            progress=_progress("hil", args.quiet, duration), stop=stop,
         )  # fmt: skip
         cfg.check()
         if args.calibration is not None and cfg.resolved_ecu() == "process":
@@ -729,6 +734,12 @@ def build_parser() -> argparse.ArgumentParser:
     _add_busload_parser(sub)
     add_frontier_parser(sub)
     add_report_parser(sub)
+    from frac.replay_cli import add_parser as add_replay_parser
+
+    add_replay_parser(sub)
+    from frac.help_format import use_defaults_once
+
+    use_defaults_once(parser)  # "(default: X)" once, not after a text that already says it
     return parser
 
 
@@ -748,6 +759,9 @@ def _run(args: argparse.Namespace) -> int:
     try:
         return int(args.func(args))
     except KeyboardInterrupt:
+        from frac.progress import close_open_bars
+
+        close_open_bars()  # the message below starts on its own line
         print("frac: interrupted", file=sys.stderr)
         return 130
     except Exception as exc:  # one line for every user-facing error; real bugs still show a traceback

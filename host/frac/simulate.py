@@ -14,8 +14,6 @@ ECU that samples, computes and writes its output within the period.
 
 from __future__ import annotations
 
-import sys
-import time
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 
@@ -234,20 +232,12 @@ def simulate(
     )
 
 
-def stderr_progress(label: str, min_interval_s: float = 0.5) -> ProgressCallback:
-    """A progress callback printing ``label  42%`` to stderr, at most every ``min_interval_s``."""
-    last = [0.0]
-    start = time.perf_counter()
+def stderr_progress(label: str, min_interval_s: float = 0.5, simulated_s: float | None = None) -> ProgressCallback:
+    """A progress callback on stderr (:func:`frac.progress.progress_bar`: tqdm on a TTY, plain lines piped)."""
+    from frac.progress import compile_note, progress_bar
 
-    def report(fraction: float) -> None:
-        now = time.perf_counter()
-        if fraction >= 1.0 or now - last[0] >= min_interval_s:
-            last[0] = now
-            end = "\n" if fraction >= 1.0 else "\r"
-            sys.stderr.write(f"  {label:<28s} {fraction * 100:5.1f}%  {now - start:6.1f} s{end}")
-            sys.stderr.flush()
-
-    return report
+    compile_note()
+    return progress_bar(label, simulated_s)
 
 
 __all__ = [

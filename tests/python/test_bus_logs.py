@@ -8,6 +8,7 @@ and the contract.
 from __future__ import annotations
 
 import datetime as dt
+import itertools
 import json
 import re
 import shutil
@@ -58,7 +59,7 @@ def test_python_can_reads_every_frame_at_wall_clock_times(logs: dict, fmt: str) 
     frames = list(can.LogReader(str(path), **kwargs))
     assert len(frames) == hil["harness"]["logged_frames"] > 0
     stamps = [m.timestamp for m in frames]
-    assert all(b >= a for a, b in zip(stamps, stamps[1:], strict=False))
+    assert all(b >= a for a, b in itertools.pairwise(stamps))
     assert t0 - 1.0 <= stamps[0] <= t1  # started at the wall clock, not at 1970
     # simulated time: the last frame is in the last 1 ms cycle of the run
     assert DURATION_S - 2e-3 <= stamps[-1] - stamps[0] < DURATION_S

@@ -112,7 +112,7 @@ def open_bus(interface: str, channel: str, options: BusOptions | None = None) ->
         if exc.errno in (errno.ENODEV, errno.ENXIO):
             raise BusError(f"no CAN interface {channel!r}: {VCAN_HELP.format(ch=channel)}") from None
         raise BusError(f"cannot open {interface} channel {channel}: {exc.strerror or exc}") from None
-    except Exception as exc:  # noqa: BLE001 - a vendor driver may raise anything (kvaser: NameError without canlib)
+    except Exception as exc:
         first = str(exc).splitlines()[0] if str(exc) else type(exc).__name__
         raise BusError(f"cannot open {interface} channel {channel}: {first}") from None
     if interface == "socketcan":
