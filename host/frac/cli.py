@@ -198,7 +198,8 @@ def _cmd_simulate(args: argparse.Namespace) -> int:
         "imperfections": repr(imperfections) if imperfections else "none",
         "frac_version": __version__,
     }
-    print(f"road {road.describe()}, {duration:g} s, controllers: {', '.join(controllers)}", file=sys.stderr)
+    if not args.quiet:
+        print(f"road {road.describe()}, {duration:g} s, controllers: {', '.join(controllers)}", file=sys.stderr)
     results = []
     metrics: dict[str, dict[str, float]] = {}
     for name in controllers:
@@ -281,7 +282,8 @@ def _cmd_frf(args: argparse.Namespace) -> int:
                 j = int(np.argmax(g))
                 cells.append(f"{c.label} {20 * np.log10(g[j]):.1f} dB @ {c.frequencies_hz[j]:.2f} Hz")
             print(f"  {out_name:28s} " + "; ".join(cells))
-    print(f"\nwrote {out_dir / 'frf.json'} and plots to {out_dir}")
+    plots = "" if args.no_plots else f" and {len(args.excitation)} plots"
+    print(f"\nwrote {out_dir / 'frf.json'}{plots} to {out_dir}")
     return 0
 
 
@@ -440,8 +442,9 @@ def _cmd_hil(args: argparse.Namespace) -> int:
         if args.calibration is not None and cfg.resolved_ecu() == "process":
             print("frac: warning: frac-ecu runs its built-in calibration (firmware/generated); --calibration "
                   "applies to the plant only", file=sys.stderr)  # fmt: skip
-        print(f"road {road.describe()}, {duration:g} s, {cfg.timing}, {cfg.interface}:{cfg.channel}, ECU "
-              f"{cfg.resolved_ecu()}", file=sys.stderr)  # fmt: skip
+        if not args.quiet:
+            print(f"road {road.describe()}, {duration:g} s, {cfg.timing}, {cfg.interface}:{cfg.channel}, ECU "
+                  f"{cfg.resolved_ecu()}", file=sys.stderr)  # fmt: skip
         previous = signal.signal(signal.SIGTERM, on_sigterm)
         try:
             result = run_hil(cal, cfg)
@@ -532,7 +535,7 @@ def _add_simulate_parser(sub: Any, controllers_help: str) -> None:
     p.add_argument("--out", type=Path, default=Path("results/simulate"), metavar="DIR", help="output folder")
     p.add_argument("--format", choices=("npz", "csv"), default="npz", help="time-series file format")
     p.add_argument("--no-plots", action="store_true", help="skip the PNG plots")
-    p.add_argument("--quiet", action="store_true", help="no progress output")
+    p.add_argument("--quiet", action="store_true", help="nothing on stderr but errors and warnings (no progress)")
     _add_calibration_option(p)
     _add_plant_options(p)
     p.set_defaults(func=_cmd_simulate)
@@ -575,7 +578,7 @@ def _add_frf_parser(sub: Any) -> None:
                    help="cap on road velocity amplitude 2 pi f A")  # fmt: skip
     p.add_argument("--out", type=Path, default=Path("results/frf"), metavar="DIR", help="output folder")
     p.add_argument("--no-plots", action="store_true", help="skip the PNG plots")
-    p.add_argument("--quiet", action="store_true", help="no progress output")
+    p.add_argument("--quiet", action="store_true", help="nothing on stderr but errors and warnings (no progress)")
     _add_calibration_option(p)
     p.set_defaults(func=_cmd_frf)
 
@@ -592,7 +595,7 @@ def _add_sweep_parser(sub: Any) -> None:
     p.add_argument("--payload-kg", default="0,100,200,300,400", metavar="LIST", help="payloads, kg, comma-separated")
     _add_road_options(p, speed=False)
     p.add_argument("--out", type=Path, default=Path("results/sweep"), metavar="DIR", help="output folder")
-    p.add_argument("--quiet", action="store_true", help="no progress output")
+    p.add_argument("--quiet", action="store_true", help="nothing on stderr but errors and warnings (no progress)")
     _add_calibration_option(p)
     p.set_defaults(func=_cmd_sweep)
 
@@ -675,7 +678,7 @@ def _add_hil_parser(sub: Any) -> None:
                    help="bus log DIR/bus.<fmt>: candump .log, Vector ASC or BLF, ASAM MF4 (needs asammdf), or none; "
                         "stamped wall-clock start + simulated time")  # fmt: skip
     p.add_argument("--no-plots", action="store_true", help="skip the PNG plots")
-    p.add_argument("--quiet", action="store_true", help="no progress output")
+    p.add_argument("--quiet", action="store_true", help="nothing on stderr but errors and warnings (no progress)")
     _add_calibration_option(p)
     _add_plant_options(p)
     p.set_defaults(func=_cmd_hil)

@@ -132,3 +132,10 @@ def test_interrupted_bar_is_closed_on_its_own_line() -> None:
     report(0.3)
     close_open_bars()
     assert out.getvalue().endswith("\n")
+
+
+def test_quiet_prints_nothing_on_stderr(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    assert frac_main(["simulate", "--controller", "passive", "--duration", "0.2", "--no-plots", "--quiet",
+                      "--out", str(tmp_path)]) == 0  # fmt: skip
+    out = capsys.readouterr()
+    assert out.err == "" and "wrote" in out.out

@@ -131,6 +131,7 @@ class FrequencyResponse:
             "amplitudes_m": self.amplitudes_m.tolist(),
             "outputs": {
                 name: {
+                    "gain_unit": gain_unit(self.excitation, name),
                     "gain": g.tolist(),
                     "gain_db": self.gain_db(name).tolist(),
                     "phase_deg": self.phase_deg(name).tolist() if name in self.phases_rad else None,
@@ -139,6 +140,12 @@ class FrequencyResponse:
                 for name, g in self.gains.items()
             },
         }
+
+
+def gain_unit(excitation: str, output: str) -> str:
+    """Unit of ``output``'s gain: output unit per metre of road (``bounce_m``: m/m), from EXCITATION_OUTPUTS."""
+    text = EXCITATION_OUTPUTS.get(excitation, {}).get(output, "")
+    return text[text.rfind("(") + 1 : -1] if text.endswith(")") and "(" in text else "per m of road"
 
 
 def _check(excitation: str) -> None:
