@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+import re
 import shutil
 import signal
 import subprocess
@@ -64,7 +65,9 @@ def test_bus_log_is_read_by_cantools_and_can_utils(tmp_path: Path) -> None:
     assert cli.main(["hil", "--duration", "0.02", "--out", str(out), "--quiet", "--no-plots"]) == 0
     log = out / "bus.log"
     first = log.read_text().splitlines()[0]
-    assert first == "(0.000000) vcan0 110##" + first.split("##")[1] and first.endswith(" T")
+    # wall-clock start + simulated time (a 1970 stamp made log2asc write a header per frame)
+    assert re.fullmatch(r"\((\d{10})\.\d{6}\) vcan0 110##[0-9A-F]+ T", first), first
+    assert abs(float(first[1:18]) - time.time()) < 600
     dec = subprocess.run([*FRAC[:1], "-m", "cantools", "decode", str(REPO_ROOT / "dbc/frac.dbc")],
                          stdin=log.open(), capture_output=True, text=True, check=True)  # fmt: skip
     assert dec.stdout.count("SensorFL(") == 20 and dec.stdout.count("ActuatorCmd(") == 20
