@@ -3,8 +3,6 @@
 from __future__ import annotations
 
 import argparse
-import json
-import os
 import sys
 from pathlib import Path
 from typing import Any
@@ -19,7 +17,8 @@ with the log's. Run it after changing the calibration or the firmware: exit 0 wh
 same (or ActuatorCmd forces differ by at most --tolerance-n), 1 when they differ, 2 on bad input.
 
 Reads what python-can reads: candump .log (frac hil's default, candump -l), Vector .asc/.blf, .mf4.
-Writes DIR/replay.json (counts, mismatches, the first difference, the ECU's counters)."""
+Writes DIR/replay.json (counts, mismatches, the first difference, the ECU's counters) and DIR/run.json
+(docs/results.md: one run per folder, --overwrite to replace it)."""
 
 EPILOG = """\
 examples:
@@ -44,26 +43,23 @@ def add_parser(subparsers: Any) -> argparse.ArgumentParser:
     p.add_argument("--tolerance-n", type=float, default=0.0, metavar="N",
                    help="largest ActuatorCmd force difference still accepted, N (default 0: bit-exact)")  # fmt: skip
     p.add_argument("--out", type=Path, default=Path("results/replay"), metavar="DIR",
-                   help="output folder for replay.json (default: results/replay)")  # fmt: skip
+                   help="output folder for replay.json and run.json (default: results/replay)")  # fmt: skip
+    p.add_argument("--overwrite", action="store_true",
+                   help="replace the run in a non-empty output folder (deletes only the files its run.json lists)")
     p.set_defaults(func=run)
     return p
 
 
-def _write_json_atomic(path: Path, data: dict[str, Any]) -> None:
-    tmp = path.with_name(f".{path.name}.tmp{os.getpid()}")
-    tmp.write_text(json.dumps(data, indent=1) + "\n")
-    os.replace(tmp, path)
-
-
 def run(args: argparse.Namespace) -> int:
     from frac.calibration import load_calibration
-    from frac.cli import CliError
+    from frac.cli import CliError, results_dir
+    from frac.results_dir import json_clean, write_json_atomic
     from frac.replay import ReplayError, read_log, replay
     from frac.sil.library import SilError
     from frac.sil.params import make_params
 
-    if not (args.tolerance_n >= 0):
-        raise CliError(f"--tolerance-n must be >= 0, got {args.tolerance_n}")
+    if not (0 <= args.tolerance_n < float("inf")):
+        raise CliError(f"--tolerance-n must be a finite number >= 0, got {args.tolerance_n}")
     cal = load_calibration(args.calibration)
     try:
         frames = read_log(args.log)
@@ -71,12 +67,9 @@ def run(args: argparse.Namespace) -> int:
                         log_name=str(args.log))  # fmt: skip
     except (ReplayError, SilError, ValueError) as exc:
         raise CliError(str(exc)) from None
-    try:
-        args.out.mkdir(parents=True, exist_ok=True)
+    with results_dir(args, "replay", [cal.source]) as rd:  # claimed after every check: a bad LOG leaves no folder
         report = {**result.as_dict(), "calibration": cal.source, "clock": args.clock, "tolerance_n": args.tolerance_n}
-        _write_json_atomic(args.out / "replay.json", report)
-    except OSError as exc:
-        raise CliError(f"cannot write {args.out / 'replay.json'}: {exc.strerror or exc}") from None
+        write_json_atomic(rd.path / "replay.json", json_clean(report), indent=1)
     print(f"{args.log}: {result.input_frames} frames into the ECU ({cal.source})")
     print(f"{'message':<12} {'recorded':>9} {'replayed':>9} {'differ':>7}")
     for name in sorted(set(result.recorded) | set(result.replayed)):

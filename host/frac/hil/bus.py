@@ -14,6 +14,7 @@ python-can's writers: candump ``.log`` (read by can-utils and ``cantools decode`
 
 from __future__ import annotations
 
+import contextlib
 import errno
 import time
 from collections.abc import Mapping, Sequence
@@ -25,6 +26,7 @@ import can
 import can.util
 
 from frac.hil.errors import BusError
+from frac.results_dir import atomic_output
 
 FROM_CONFIG = "config"  # --interface config: python-can's configuration files and environment
 INTERFACES = ("virtual", "socketcan", FROM_CONFIG, *sorted(set(can.VALID_INTERFACES) - {"virtual", "socketcan"}))
@@ -129,12 +131,14 @@ class BusLog:
 
     ``write(msg, timestamp, is_rx)`` sets the frame's timestamp (lockstep runs pass
     ``start_us`` + simulated time, real-time runs the wall clock), channel and direction, then
-    writes it. ``start_us`` is the wall clock when the log was opened (whole microseconds since the
-    epoch), so ASC/BLF/MF4 headers carry the real date and can-utils' ``log2asc`` sees absolute
-    times. ``close()`` flushes; it is safe to call twice.
+    writes it; the caller passes non-decreasing timestamps (:meth:`frac.hil.plant_node.PlantNode._log`).
+    ``start_us`` is the wall clock when the log was opened (whole microseconds since the epoch), so
+    ASC/BLF/MF4 headers carry the real date and can-utils' ``log2asc`` sees absolute times. The log is
+    written under a temporary name and renamed to ``path`` by ``close()``
+    (:func:`frac.results_dir.atomic_output`), which flushes and is safe to call twice.
     """
 
-    def __init__(self, path: Path, fmt: str, channel: str) -> None:
+    def __init__(self, path: Path, fmt: str, channel: str, start_s: float | None = None) -> None:
         if fmt not in LOG_FORMATS:
             raise BusError(f"unknown log format {fmt!r}; choose one of {', '.join(LOG_FORMATS)}")
         if fmt == "mf4":
@@ -145,10 +149,14 @@ class BusLog:
         self.path = path.with_suffix(f".{fmt}")
         self.channel = channel
         self.frames = 0
-        self.start_us = round(time.time() * 1e6)
+        # lockstep stamps count from here; a fixed start_s makes two runs' logs byte-identical
+        self.start_us = round((time.time() if start_s is None else start_s) * 1e6)
+        self._output = contextlib.ExitStack()
         try:
-            self._writer: can.Listener | None = can.Logger(str(self.path))
+            tmp = self._output.enter_context(atomic_output(self.path))
+            self._writer: can.Listener | None = can.Logger(str(tmp))
         except OSError as exc:
+            self._output.close()
             raise BusError(f"cannot write bus log {self.path}: {exc.strerror or exc}") from None
 
     def write(self, msg: can.Message, timestamp: float, is_rx: bool) -> None:
@@ -163,4 +171,7 @@ class BusLog:
     def close(self) -> None:
         if self._writer is not None:
             writer, self._writer = self._writer, None
-            writer.stop()
+            try:
+                writer.stop()
+            finally:
+                self._output.close()  # fsync and rename into place
