@@ -53,8 +53,8 @@ def add_parser(subparsers: Any) -> argparse.ArgumentParser:
 def run(args: argparse.Namespace) -> int:
     from frac.calibration import load_calibration
     from frac.cli import CliError, results_dir
-    from frac.results_dir import json_clean, write_json_atomic
     from frac.replay import ReplayError, read_log, replay
+    from frac.results_dir import json_clean, write_json_atomic
     from frac.sil.library import SilError
     from frac.sil.params import make_params
 

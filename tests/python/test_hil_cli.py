@@ -209,7 +209,7 @@ def test_bus_log_timestamps_never_go_back_under_a_flood(tmp_path: Path) -> None:
                      "--out", str(tmp_path / "lockstep")]) == 0  # fmt: skip
     times = _log_times(tmp_path / "lockstep" / "bus.log")
     assert len(times) > 15_000 and all(b >= a for a, b in itertools.pairwise(times))
-    assert max(times) < 0.010, "every frame stays inside its cycle"
+    assert max(times) - min(times) < 0.010, "every frame stays inside its cycle (times: wall-clock start + sim)"
     # real time: frames received before others were logged used to carry their earlier receive time
     assert cli.main(["hil", "--timing", "realtime", "--time-scale", "0.2", "--duration", "0.03", "--fault",
                      "flood:t=0-,per_cycle=300", "--no-plots", "--quiet", "--out", str(tmp_path / "rt")]) == 0
