@@ -6,7 +6,8 @@ new venv. The venv gets the checkout's third-party packages through a ``.pth`` l
 (no network in the test; pip's resolver is not what is tested), never the checkout's ``frac``. Every
 command runs from a working directory with no ``dbc/`` and no ``build/`` in it or its parents.
 
-One cold CMake build (~15 s on 2 cores) and one numba compile in the new venv (~25 s): marked slow.
+One cold CMake build (~15 s on 2 cores) and one numba compile in the new venv (~25 s): about 40 s of CPU,
+so it runs in CI's python stage (not marked slow: an installable package is a requirement, issue 12).
 """
 
 from __future__ import annotations
@@ -23,13 +24,11 @@ import pytest
 
 from frac.cli import main as frac_main
 
-pytestmark = pytest.mark.slow
-
 ROOT = Path(__file__).resolve().parents[2]
 ENV_OVERRIDES = ("FRAC_SIL_LIBRARY", "FRAC_ECU", "FRAC_DBC", "PYTHONPATH", "NUMBA_CACHE_DIR")
 
 
-def _run(cmd: list[str | Path], cwd: Path, timeout: float = 240.0) -> subprocess.CompletedProcess[str]:
+def _run(cmd: list[str | Path], cwd: Path, timeout: float = 900.0) -> subprocess.CompletedProcess[str]:
     env = {k: v for k, v in os.environ.items() if k not in ENV_OVERRIDES}
     return subprocess.run([str(c) for c in cmd], cwd=cwd, env=env, capture_output=True, text=True,
                           timeout=timeout, check=False)  # fmt: skip
