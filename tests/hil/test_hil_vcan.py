@@ -48,10 +48,15 @@ class TestVcanBus(HilBusCases):
         return cfg
 
 
+#: both runs' logs start at this wall-clock time (2026-01-01), so they can be compared byte for byte
+LOG_START_S = 1767225600.0
+
+
 def _scenario(cal: Calibration, interface: str, log: Path | None = None) -> HilConfig:
     return HilConfig(road=make_road(ROAD, cal.vehicle, **ROAD_OPTIONS), duration_s=1.0, interface=interface,
                      channel=CHANNEL, faults=[parse_fault(f) for f in MIXED_FAULTS],
-                     tester=[parse_tester_action(t) for t in MIXED_TESTER], log_path=log)  # fmt: skip
+                     tester=[parse_tester_action(t) for t in MIXED_TESTER], log_path=log,
+                     log_start_s=LOG_START_S)  # fmt: skip
 
 
 def test_virtual_and_vcan_give_the_same_frames_and_the_same_log(
@@ -71,7 +76,7 @@ def test_virtual_and_vcan_give_the_same_frames_and_the_same_log(
     assert {k: s.ecu_counters[k] for k in app_keys} == {k: v.ecu_counters[k] for k in app_keys}
     assert {k: s.reference_counters[k] for k in app_keys} == {k: v.ecu_counters[k] for k in app_keys}
     assert v.ecu_counters["corner_faults"] == 2 and v.ecu_counters["mode_changes"] == 2
-    # lockstep logs carry simulated time: the two buses give byte-identical candump logs
+    # lockstep logs carry start + simulated time: from the same start the two buses give byte-identical logs
     text_v = (logs / "virtual.log").read_text()
     assert text_v == (logs / "socketcan.log").read_text()
     assert len(text_v.splitlines()) == s.harness["logged_frames"] > 5000

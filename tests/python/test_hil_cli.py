@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import itertools
 import json
+import re
 import shutil
 import signal
 import subprocess
@@ -65,7 +66,9 @@ def test_bus_log_is_read_by_cantools_and_can_utils(tmp_path: Path) -> None:
     assert cli.main(["hil", "--duration", "0.02", "--out", str(out), "--quiet", "--no-plots"]) == 0
     log = out / "bus.log"
     first = log.read_text().splitlines()[0]
-    assert first == "(0.000000) vcan0 110##" + first.split("##")[1] and first.endswith(" T")
+    # wall-clock start + simulated time (a 1970 stamp made log2asc write a header per frame)
+    assert re.fullmatch(r"\((\d{10})\.\d{6}\) vcan0 110##[0-9A-F]+ T", first), first
+    assert abs(float(first[1:18]) - time.time()) < 600
     dec = subprocess.run([*FRAC[:1], "-m", "cantools", "decode", str(REPO_ROOT / "dbc/frac.dbc")],
                          stdin=log.open(), capture_output=True, text=True, check=True)  # fmt: skip
     assert dec.stdout.count("SensorFL(") == 20 and dec.stdout.count("ActuatorCmd(") == 20
@@ -206,7 +209,7 @@ def test_bus_log_timestamps_never_go_back_under_a_flood(tmp_path: Path) -> None:
                      "--out", str(tmp_path / "lockstep")]) == 0  # fmt: skip
     times = _log_times(tmp_path / "lockstep" / "bus.log")
     assert len(times) > 15_000 and all(b >= a for a, b in itertools.pairwise(times))
-    assert max(times) < 0.010, "every frame stays inside its cycle"
+    assert max(times) - min(times) < 0.010, "every frame stays inside its cycle (times: wall-clock start + sim)"
     # real time: frames received before others were logged used to carry their earlier receive time
     assert cli.main(["hil", "--timing", "realtime", "--time-scale", "0.2", "--duration", "0.03", "--fault",
                      "flood:t=0-,per_cycle=300", "--no-plots", "--quiet", "--out", str(tmp_path / "rt")]) == 0

@@ -258,8 +258,8 @@ class PlantNode:
             return
         if wall:
             ts = time.time() if not is_rx or not msg.timestamp else msg.timestamp
-        else:
-            ts = (self._now_us + min(self._log_seq, self._log_slots)) * 1e-6
+        else:  # lockstep: wall-clock start + simulated time, frames 1 µs apart in the order the node saw them
+            ts = (self.log.start_us + self._now_us + min(self._log_seq, self._log_slots)) * 1e-6
             self._log_seq += 1
         if ts < self._log_last:
             ts = self._log_last
