@@ -394,6 +394,16 @@ def state_derivative(state: np.ndarray, z: np.ndarray, u_cmd: np.ndarray, params
     return out
 
 
+#: rows of the scratch block of :func:`rk4_step_work` (each row at least ``_CAR_SIZE`` wide)
+_RK4_WORK_ROWS = 11
+
+
+@njit(cache=True)
+def rk4_work() -> np.ndarray:
+    """Scratch for :func:`rk4_step_work`, :func:`advance_work` and :func:`record_outputs_work` (allocate once)."""
+    return np.empty((_RK4_WORK_ROWS, _CAR_SIZE))
+
+
 @njit(cache=True, error_model="numpy")
 def rk4_step(state: np.ndarray, z0: np.ndarray, zmid: np.ndarray, z1: np.ndarray, u_cmd: np.ndarray, h: float,
              params: PlantArrays) -> None:  # fmt: skip
@@ -404,17 +414,24 @@ def rk4_step(state: np.ndarray, z0: np.ndarray, zmid: np.ndarray, z1: np.ndarray
     float64 and C-contiguous (this is a numba kernel: callable from Python and from jitted code).
     Cars are independent: car n's result does not depend on the other rows (bit for bit).
     """
-    car = np.empty(_CAR_SIZE)
-    u = np.empty(4)
-    za = np.empty(4)
-    zb = np.empty(4)
-    zc = np.empty(4)
-    s = np.empty(14)
-    tmp = np.empty(14)
-    k1 = np.empty(14)
-    k2 = np.empty(14)
-    k3 = np.empty(14)
-    k4 = np.empty(14)
+    rk4_step_work(state, z0, zmid, z1, u_cmd, h, params, rk4_work())
+
+
+@njit(cache=True, error_model="numpy")
+def rk4_step_work(state: np.ndarray, z0: np.ndarray, zmid: np.ndarray, z1: np.ndarray, u_cmd: np.ndarray, h: float,
+                  params: PlantArrays, work: np.ndarray) -> None:  # fmt: skip
+    """:func:`rk4_step` with caller-owned scratch ``work`` (:func:`rk4_work`): no allocation (compiled loops)."""
+    car = work[0]
+    u = work[1, :4]
+    za = work[2, :4]
+    zb = work[3, :4]
+    zc = work[4, :4]
+    s = work[5, :14]
+    tmp = work[6, :14]
+    k1 = work[7, :14]
+    k2 = work[8, :14]
+    k3 = work[9, :14]
+    k4 = work[10, :14]
     half = 0.5 * h
     sixth = h / 6.0
     for n in range(state.shape[0]):
@@ -452,13 +469,21 @@ def _all_finite(x: np.ndarray) -> bool:
 def _advance(state: np.ndarray, z_half: np.ndarray, u_cmd: np.ndarray, h: float, substeps: int,
              params: PlantArrays) -> int:  # fmt: skip
     """One control period: ``substeps`` RK4 steps. Returns 0, or 1 / 2 for a non-finite command / road."""
+    return advance_work(state, z_half, u_cmd, h, substeps, params, rk4_work())
+
+
+@njit(cache=True, error_model="numpy")
+def advance_work(state: np.ndarray, z_half: np.ndarray, u_cmd: np.ndarray, h: float, substeps: int,
+                 params: PlantArrays, work: np.ndarray) -> int:  # fmt: skip
+    """:func:`_advance` with caller-owned scratch ``work`` (:func:`rk4_work`): what a compiled loop calls."""
     if not _all_finite(u_cmd):
         return 1
     if not _all_finite(z_half):
         return 2
     for j in range(substeps):
-        rk4_step(state, z_half[2 * j], z_half[2 * j + 1], z_half[2 * j + 2], u_cmd, h, params)
+        rk4_step_work(state, z_half[2 * j], z_half[2 * j + 1], z_half[2 * j + 2], u_cmd, h, params, work)
     return 0
+
 
 @njit(cache=True, error_model="numpy")
 def corner_measurements_into(state: np.ndarray, params: PlantArrays, deflection: np.ndarray,
@@ -527,11 +552,18 @@ class PlantOutputs(NamedTuple):
 def record_outputs(state: np.ndarray, z: np.ndarray, u_cmd: np.ndarray, params: PlantArrays,
                    out: PlantOutputs) -> None:  # fmt: skip
     """Fill ``out`` with the derived signals of ``state`` (N, 14) under road ``z`` and command ``u_cmd`` (N, 4)."""
-    car = np.empty(_CAR_SIZE)
-    s = np.empty(14)
-    zr = np.empty(4)
-    u = np.empty(4)
-    deriv = np.empty(14)
+    record_outputs_work(state, z, u_cmd, params, out, rk4_work())
+
+
+@njit(cache=True, error_model="numpy")
+def record_outputs_work(state: np.ndarray, z: np.ndarray, u_cmd: np.ndarray, params: PlantArrays,
+                        out: PlantOutputs, work: np.ndarray) -> None:  # fmt: skip
+    """:func:`record_outputs` with caller-owned scratch ``work`` (:func:`rk4_work`): no allocation."""
+    car = work[0]
+    s = work[5, :14]
+    zr = work[2, :4]
+    u = work[1, :4]
+    deriv = work[7, :14]
     for n in range(state.shape[0]):
         _row_derivative(state, z, u_cmd, params, n, car, s, zr, u, deriv)
         sin_th, cos_th = math.sin(s[1]), math.cos(s[1])

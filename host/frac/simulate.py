@@ -22,6 +22,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from frac.calibration import Calibration
+from frac.compiled_loop import BODY_FIELDS, CORNER_FIELDS, CompiledStep, Recording, compiled_step_of, run_compiled
 from frac.controllers import Controller, make_controller
 from frac.corners import CORNERS
 from frac.metrics import ride_metrics
@@ -153,21 +154,29 @@ class Recorder:
         return out if n_steps is None else {k: v[:n_steps] for k, v in out.items()}
 
 
+def road_heights(roads: Sequence[Road], n_steps: int, plant: FullCarPlant) -> tuple[np.ndarray, np.ndarray]:
+    """Heights of each distinct road at every half sub-step, ``(n_steps*2*substeps + 1, R, 4)``, and the
+    road of each car, ``(N,)`` int64: one road shared by all cars is held once (R = 1)."""
+    h = 0.5 * plant.step_s
+    n_half = n_steps * 2 * plant.substeps + 1
+    t = np.arange(n_half) * h
+    if len(roads) == 1:
+        return np.ascontiguousarray(roads[0].heights(t)[:, None, :]), np.zeros(plant.n_cars, dtype=np.int64)
+    if len(roads) != plant.n_cars:
+        raise SimulationError(f"{len(roads)} roads given for {plant.n_cars} cars (give one, or one per car)")
+    return np.ascontiguousarray(np.stack([r.heights(t) for r in roads], axis=1)), np.arange(plant.n_cars)
+
+
 def road_samples(roads: Sequence[Road], n_steps: int, plant: FullCarPlant) -> np.ndarray:
     """Road heights at every half sub-step of the run: shape ``(n_steps*2*substeps + 1, N, 4)``.
 
     One road shared by all cars is returned as a broadcast view (no per-car copy): a 10 s run
     of 1024 cars would otherwise hold 650 MB of identical heights.
     """
-    h = 0.5 * plant.step_s
-    n_half = n_steps * 2 * plant.substeps + 1
-    t = np.arange(n_half) * h
-    if len(roads) == 1:
-        z = roads[0].heights(t)
-        return np.broadcast_to(z[:, None, :], (n_half, plant.n_cars, 4))
-    if len(roads) != plant.n_cars:
-        raise SimulationError(f"{len(roads)} roads given for {plant.n_cars} cars (give one, or one per car)")
-    return np.ascontiguousarray(np.stack([r.heights(t) for r in roads], axis=1))
+    z, road_of = road_heights(roads, n_steps, plant)
+    if z.shape[1] == 1:
+        return np.broadcast_to(z, (z.shape[0], plant.n_cars, 4))
+    return z
 
 
 def simulate(
@@ -182,13 +191,19 @@ def simulate(
     record_diagnostics: bool = True,
     progress: ProgressCallback | None = None,
     commands: Callable[[int, Controller], None] | None = None,
+    loop: str = "auto",
 ) -> SimulationResult:
     """Run ``controller`` on ``road`` for ``duration_s`` seconds; return the recorded signals.
 
     ``road`` is one road for every car or one per car; ``imperfections`` one set for every
     car or one per car (then ``n_cars`` follows). ``record=None`` records nothing (for
     benchmarks). ``commands(k, controller)`` is called before step ``k`` (e.g. to switch mode).
+    ``loop``: ``"auto"`` runs the compiled loop (:mod:`frac.compiled_loop`) when the controller has a
+    compiled step and no ``commands`` are given, else the Python loop; ``"python"`` forces the
+    Python loop (the reference the compiled loop is tested against). ``settings["loop"]`` says which ran.
     """
+    if loop not in ("auto", "python"):
+        raise SimulationError(f"loop must be 'auto' or 'python', got {loop!r}")
     if not np.isfinite(duration_s) or duration_s <= 0:
         raise SimulationError(f"duration must be > 0 s, got {duration_s}")
     roads = [road] if isinstance(road, Road) else list(road)
@@ -207,6 +222,72 @@ def simulate(
     ctrl.reset()
     period = cal.timing.control_period_s
     n_steps = round(duration_s / period)
+    step: CompiledStep | str = "asked for" if loop == "python" else compiled_step_of(ctrl)
+    if commands is not None:
+        step = "commands are called per period"
+    if isinstance(step, CompiledStep):
+        signals = _run_compiled(step, plant, roads, n_steps, record, record_diagnostics, progress)
+        loop = "compiled"
+    else:
+        signals = _run_python(ctrl, plant, roads, n_steps, record, record_diagnostics, progress, commands)
+        loop = f"python ({step})"
+    static = np.tile(np.array(cal.vehicle.static_tyre_load_n()), (n, 1))
+    return SimulationResult(
+        controller=ctrl.name if isinstance(controller, Controller) else controller,
+        road=roads[0].name,
+        t_s=np.arange(n_steps) * period,
+        signals=signals,
+        static_tyre_load_n=static,
+        settings={"duration_s": n_steps * period, "control_period_s": period, "n_cars": n, "loop": loop},
+    )
+
+
+def _run_compiled(
+    step: CompiledStep,
+    plant: FullCarPlant,
+    roads: Sequence[Road],
+    n_steps: int,
+    record: Sequence[str] | None,
+    record_diagnostics: bool,
+    progress: ProgressCallback | None,
+) -> dict[str, np.ndarray]:
+    """The run in the compiled loop (:mod:`frac.compiled_loop`): same signals as :func:`_run_python`."""
+    names = [] if record is None else list(record)
+    unknown = [s for s in names if s not in ALL_SIGNALS]
+    if unknown:
+        raise SimulationError(f"unknown signal(s) {', '.join(unknown)}; known: {', '.join(ALL_SIGNALS)}")
+    state_cols = [BODY_SIGNALS[nm] for nm in names if nm in BODY_SIGNALS]
+    fields = [OUTPUT_SIGNALS[nm] for nm in names if nm in OUTPUT_SIGNALS]
+    body_rows = [BODY_FIELDS.index(f) for f in fields if f in BODY_FIELDS]
+    corner_rows = [CORNER_FIELDS.index(f) for f in fields if f in CORNER_FIELDS]
+    rec = Recording(state_cols, body_rows, corner_rows, n_steps, plant.n_cars)
+    z_roads, road_of = road_heights(roads, n_steps, plant)
+    diagnostics = run_compiled(step, plant, z_roads, road_of, n_steps, rec, record_diagnostics and bool(names),
+                               progress)  # fmt: skip
+    out: dict[str, np.ndarray] = {}
+    counters = {"state": 0, "body": 0, "corner": 0}
+    for nm in names:
+        if nm in BODY_SIGNALS:
+            group = "state"
+        else:
+            group = "body" if OUTPUT_SIGNALS[nm] in BODY_FIELDS else "corner"
+        out[nm] = getattr(rec, group)[counters[group]]
+        counters[group] += 1
+    return {**out, **diagnostics}
+
+
+def _run_python(
+    ctrl: Controller,
+    plant: FullCarPlant,
+    roads: Sequence[Road],
+    n_steps: int,
+    record: Sequence[str] | None,
+    record_diagnostics: bool,
+    progress: ProgressCallback | None,
+    commands: Callable[[int, Controller], None] | None,
+) -> dict[str, np.ndarray]:
+    """The run one control period per Python iteration (any controller; ``commands`` between periods)."""
+    n = plant.n_cars
     z_all = road_samples(roads, n_steps, plant)
     stride = 2 * plant.substeps
     recorder = Recorder(record, n_steps, n)
@@ -223,15 +304,7 @@ def simulate(
         plant.step(u, z_half)
         if progress is not None and (k + 1) % report_every == 0:
             progress((k + 1) / n_steps)
-    static = np.tile(np.array(cal.vehicle.static_tyre_load_n()), (n, 1))
-    return SimulationResult(
-        controller=ctrl.name if isinstance(controller, Controller) else controller,
-        road=roads[0].name,
-        t_s=np.arange(n_steps) * period,
-        signals=recorder.signals(),
-        static_tyre_load_n=static,
-        settings={"duration_s": n_steps * period, "control_period_s": period, "n_cars": n},
-    )
+    return recorder.signals()
 
 
 def stderr_progress(label: str, min_interval_s: float = 0.5) -> ProgressCallback:

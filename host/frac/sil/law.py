@@ -72,6 +72,11 @@ _STATE_FIELDS = {
 }
 
 
+def _corner_diagnostics(corners: np.ndarray) -> dict[str, np.ndarray]:
+    """The physical diagnostics of structured ``frac_corner`` records (any leading shape)."""
+    return {name: corners[field] * 2.0**-bits for field, (name, bits) in _DIAG_FIELDS.items()}
+
+
 class FixedFracController(Controller):
     """The fixed-point C law (SIL) behind the Controller interface; ``mode`` as :class:`FracController`."""
 
@@ -130,8 +135,16 @@ class FixedFracController(Controller):
 
     def diagnostics(self) -> dict[str, np.ndarray]:
         """σ, λ, K_D, ρ̂_d, unsaturated force, z, x̃, x̃̇, ẍ_r (last step) and ρ̂, each ``(n_cars, 4)``, physical units."""
-        c = self._corners
-        return {name: c[field] * 2.0**-bits for field, (name, bits) in _DIAG_FIELDS.items()}
+        return _corner_diagnostics(self._corners)
+
+    def struct_bytes(self) -> np.ndarray:
+        """The ``frac_controller[n_cars]`` array as live bytes (uint8 view; a compiled loop copies it per step)."""
+        return np.frombuffer(memoryview(self._ctrls).cast("B"), dtype=np.uint8)
+
+    def decode_struct_bytes(self, recorded: np.ndarray) -> dict[str, np.ndarray]:
+        """:meth:`diagnostics` of every recorded step: ``recorded`` (K, nbytes) copies of :meth:`struct_bytes`."""
+        steps = recorded.view(np.dtype(FracControllerStruct)).reshape(recorded.shape[0], self.n_cars)
+        return _corner_diagnostics(steps["corner"])
 
     def states(self) -> dict[str, np.ndarray]:
         """Filter states q (m/s), r (m), ρ̂ and S = ∫|σ|dt (m), each ``(n_cars, 4)``."""
