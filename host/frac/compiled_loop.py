@@ -32,8 +32,16 @@ from numba import njit
 
 from frac.controllers.base import Controller, ControllerError, PassiveController
 from frac.controllers.frac_law import FracController, frac_law_step
-from frac.plant import FullCarPlant, PlantArrays, PlantError, PlantOutputs, advance_work, corner_measurements_into
-from frac.plant import record_outputs_work, rk4_work
+from frac.plant import (
+    FullCarPlant,
+    PlantArrays,
+    PlantError,
+    PlantOutputs,
+    advance_work,
+    corner_measurements_into,
+    record_outputs_work,
+    rk4_work,
+)
 
 #: body (N,) PlantOutputs fields in block order (index = row of the body block)
 BODY_FIELDS = ("bounce_acceleration_m_per_s2", "pitch_acceleration_rad_per_s2", "roll_acceleration_rad_per_s2")
@@ -146,7 +154,8 @@ def _sense(state: np.ndarray, params: PlantArrays, meas: np.ndarray) -> None:
 def _loop_passive(k0: int, k1: int, state: np.ndarray, z_roads: np.ndarray, road_of: np.ndarray, stride: int,
                   h: float, substeps: int, params: PlantArrays, out: PlantOutputs, body_block: np.ndarray,
                   corner_block: np.ndarray, state_cols: np.ndarray, rec_state: np.ndarray, body_rows: np.ndarray,
-                  rec_body: np.ndarray, corner_rows: np.ndarray, rec_corner: np.ndarray) -> tuple[int, int]:  # fmt: skip
+                  rec_body: np.ndarray, corner_rows: np.ndarray,
+                  rec_corner: np.ndarray) -> tuple[int, int]:  # fmt: skip
     """Periods ``k0 .. k1-1`` with zero force. Returns (code, period of the failure or k1)."""
     n = state.shape[0]
     work = rk4_work()
@@ -178,7 +187,7 @@ def _loop_frac(k0: int, k1: int, state: np.ndarray, z_roads: np.ndarray, road_of
     n_diag = diag.shape[2]
     for k in range(k0, k1):
         _sense(state, params, meas)
-        frac_law_step(law, mode, meas[0], meas[1], meas[2], *states, force, diag)
+        frac_law_step(law, mode, meas[0], meas[1], meas[2], *states, force, diag)  # type: ignore[call-arg,arg-type]
         u[:] = force
         _road_into(z_roads, road_of, k * stride, zbuf)
         _record(k, state, zbuf, u, params, out, body_block, corner_block, work, state_cols, rec_state, body_rows,
@@ -225,7 +234,7 @@ def _loop_fixed(k0: int, k1: int, state: np.ndarray, z_roads: np.ndarray, road_o
         _sense(state, params, meas)
         if not _quantise_into(meas, lsb, raw):
             return BAD_SENSOR, k
-        step_fn(ctrl_bytes.ctypes, n, raw.ctypes, force_raw.ctypes)
+        step_fn(ctrl_bytes.ctypes, n, raw.ctypes, force_raw.ctypes)  # type: ignore[operator]
         for c in range(n):
             for i in range(4):
                 u[c, i] = np.float64(force_raw[c, i])
@@ -296,7 +305,8 @@ def run_compiled(
         from frac.sil.quantise import sensor_scaling
 
         assert isinstance(ctrl, FixedFracController)
-        ctrl_bytes = ctrl.struct_bytes()
+        fixed = ctrl
+        ctrl_bytes = fixed.struct_bytes()
         rec_bytes = np.zeros((n_steps if record_diagnostics else 0, ctrl_bytes.size), dtype=np.uint8)
         lsb = np.array(sensor_scaling().lsbs)
         raw = np.zeros((n, 4, 3), dtype=np.int16)
@@ -307,7 +317,7 @@ def run_compiled(
     k = 0
     while k < n_steps:
         k_end = min(n_steps, k + chunk)
-        code, at = kernel(k, k_end, *common, *extra)
+        code, _ = kernel(k, k_end, *common, *extra)
         if code == BAD_COMMAND:
             raise PlantError("u_cmd contains a non-finite force")
         if code == BAD_ROAD:
@@ -318,5 +328,5 @@ def run_compiled(
         if progress is not None:
             progress(k / n_steps)
     if step.kind == "fixed" and record_diagnostics:
-        diagnostics = {f"ctrl_{name}": arr for name, arr in ctrl.decode_struct_bytes(rec_bytes).items()}
+        diagnostics = {f"ctrl_{name}": arr for name, arr in fixed.decode_struct_bytes(rec_bytes).items()}
     return diagnostics

@@ -173,7 +173,7 @@ def road_samples(roads: Sequence[Road], n_steps: int, plant: FullCarPlant) -> np
     One road shared by all cars is returned as a broadcast view (no per-car copy): a 10 s run
     of 1024 cars would otherwise hold 650 MB of identical heights.
     """
-    z, road_of = road_heights(roads, n_steps, plant)
+    z, _ = road_heights(roads, n_steps, plant)
     if z.shape[1] == 1:
         return np.broadcast_to(z, (z.shape[0], plant.n_cars, 4))
     return z
@@ -267,10 +267,7 @@ def _run_compiled(
     out: dict[str, np.ndarray] = {}
     counters = {"state": 0, "body": 0, "corner": 0}
     for nm in names:
-        if nm in BODY_SIGNALS:
-            group = "state"
-        else:
-            group = "body" if OUTPUT_SIGNALS[nm] in BODY_FIELDS else "corner"
+        group = "state" if nm in BODY_SIGNALS else "body" if OUTPUT_SIGNALS[nm] in BODY_FIELDS else "corner"
         out[nm] = getattr(rec, group)[counters[group]]
         counters[group] += 1
     return {**out, **diagnostics}
