@@ -33,13 +33,14 @@ def _user_errors() -> tuple[type[BaseException], ...]:
     from frac.frf.estimators import FrfError
     from frac.frontier.errors import FrontierError
     from frac.metrics import MetricsError
+    from frac.montecarlo.errors import MonteCarloError
     from frac.plant import PlantError
     from frac.report.cli import ReportError
     from frac.road import RoadError
     from frac.simulate import SimulationError
 
     return (CliError, CalibrationError, ControllerError, RoadError, SimulationError, PlantError, MetricsError, FrfError,
-            FrontierError, ReportError)  # fmt: skip
+            FrontierError, ReportError, MonteCarloError)  # fmt: skip
 
 
 # ---------------------------------------------------------------------------
@@ -677,6 +678,7 @@ def build_parser() -> argparse.ArgumentParser:
     """The ``frac`` parser: one sub-parser per command (``_add_<command>_parser``)."""
     from frac.controllers import CONTROLLER_HELP
     from frac.frontier.cli import add_parser as add_frontier_parser
+    from frac.montecarlo.cli import add_parser as add_montecarlo_parser
     from frac.report.cli import add_parser as add_report_parser
 
     controllers_help = "; ".join(f"{k}: {v}" for k, v in CONTROLLER_HELP.items())
@@ -700,6 +702,7 @@ def build_parser() -> argparse.ArgumentParser:
     _add_calibration_parser(sub)
     _add_busload_parser(sub)
     add_frontier_parser(sub)
+    add_montecarlo_parser(sub)
     add_report_parser(sub)
     return parser
 

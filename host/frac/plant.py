@@ -99,6 +99,9 @@ class Imperfections:
     - ``payload_kg`` at ``payload_forward_m`` (+ forward) and ``payload_right_m`` (+ right) from
       the nominal centre of mass: a point mass. The sprung mass, the CG (hence a, b, c, d)
       and the pitch and roll inertias are recomputed (parallel-axis theorem).
+    - ``sprung_mass_scale``, ``pitch_inertia_scale``, ``roll_inertia_scale``: factors on the
+      body's own mass and inertias (before any payload), e.g. for Monte-Carlo spreads of the
+      build; ``tyre_stiffness_scale``: one factor on the four tyre rates.
     """
 
     coulomb_friction_n: Corners = (0.0, 0.0, 0.0, 0.0)
@@ -108,6 +111,10 @@ class Imperfections:
     payload_kg: float = 0.0
     payload_forward_m: float = 0.0
     payload_right_m: float = 0.0
+    sprung_mass_scale: float = 1.0
+    pitch_inertia_scale: float = 1.0
+    roll_inertia_scale: float = 1.0
+    tyre_stiffness_scale: float = 1.0
 
     def __post_init__(self) -> None:
         _check_corners("coulomb_friction_n", self.coulomb_friction_n, positive=False)
@@ -117,6 +124,8 @@ class Imperfections:
         _check_scalar("payload_kg", self.payload_kg, non_negative=True)
         _check_scalar("payload_forward_m", self.payload_forward_m)
         _check_scalar("payload_right_m", self.payload_right_m)
+        for name in ("sprung_mass_scale", "pitch_inertia_scale", "roll_inertia_scale", "tyre_stiffness_scale"):
+            _check_scalar(name, getattr(self, name), positive=True)
 
 
 @dataclass(frozen=True)
@@ -158,7 +167,7 @@ class PlantParams:
         """The car of ``calibration.vehicle`` with ``imperfections`` applied (none by default)."""
         imp = imperfections if imperfections is not None else Imperfections()
         v = calibration.vehicle
-        m_body, m_pay = v.sprung_mass_kg, imp.payload_kg
+        m_body, m_pay = v.sprung_mass_kg * imp.sprung_mass_scale, imp.payload_kg
         m_total = m_body + m_pay
         dx, dy = imp.payload_forward_m, imp.payload_right_m
         shift_x = m_pay * dx / m_total  # CG moves forward by this (m)
@@ -172,8 +181,9 @@ class PlantParams:
                 f"payload {m_pay:g} kg at ({dx:g} m forward, {dy:g} m right) moves the centre of mass "
                 "outside the wheelbase or track"
             )
-        pitch_inertia = v.pitch_inertia_kg_m2 + m_body * shift_x**2 + m_pay * (dx - shift_x) ** 2
-        roll_inertia = v.roll_inertia_kg_m2 + m_body * shift_y**2 + m_pay * (dy - shift_y) ** 2
+        i_pitch, i_roll = v.pitch_inertia_kg_m2 * imp.pitch_inertia_scale, v.roll_inertia_kg_m2 * imp.roll_inertia_scale
+        pitch_inertia = i_pitch + m_body * shift_x**2 + m_pay * (dx - shift_x) ** 2
+        roll_inertia = i_roll + m_body * shift_y**2 + m_pay * (dy - shift_y) ** 2
         return cls(
             sprung_mass_kg=m_total,
             pitch_inertia_kg_m2=pitch_inertia,
@@ -181,7 +191,7 @@ class PlantParams:
             unsprung_mass_kg=v.unsprung_mass_kg,
             stiffness_n_per_m=_scaled(v.stiffness_n_per_m, imp.spring_scale),
             damping_n_s_per_m=_scaled(v.damping_n_s_per_m, imp.damper_scale),
-            tyre_stiffness_n_per_m=v.tyre_stiffness_n_per_m,
+            tyre_stiffness_n_per_m=_scaled(v.tyre_stiffness_n_per_m, (imp.tyre_stiffness_scale,) * 4),
             cg_to_front_axle_m=a,
             cg_to_rear_axle_m=b,
             cg_to_left_side_m=c,
