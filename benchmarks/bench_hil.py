@@ -10,8 +10,10 @@ and on a real vcan0 (frac-ecu process), e.g. inside the test VM:
 
 Figures: lockstep cycles/s over each bus with the bus log on and off, SIL steps/s of the same
 scenario in the same process (``simulate(cal, "frac-fixed", ...)``) and the ratio HIL/SIL; real-time
-runs at the given time scales: ECU response latency (median, p99, max), wake-up jitter, deadline
-misses. Prints measured numbers only; the first run of each kind is a warm-up (JIT, library load).
+runs at the given time scales: cycle latency (sensor frames sent -> ActuatorCmd received; median,
+p99, max), wake-up lateness against the absolute deadline and true jitter (interval - period) as
+separate figures, deadline misses, and the verdict against issue 17's target. Prints measured
+numbers only; the first run of each kind is a warm-up (JIT, library load).
 """
 
 from __future__ import annotations
@@ -29,6 +31,10 @@ from frac.calibration import Calibration, load_calibration
 from frac.hil import HilConfig, run_hil
 from frac.road import make_road
 from frac.simulate import simulate
+
+#: issue 17, on an idle 2-core machine over 60 s (--rt-cycles 60000)
+TARGET_P99_MS = 0.25
+TARGET_MISSED = 0.001
 
 
 def _road(cal: Calibration) -> Any:
@@ -89,12 +95,16 @@ def main() -> None:
         for scale in (float(s) for s in args.scales.split(",")):
             r = realtime(cal, interface, args.rt_cycles, scale)
             doc[f"realtime_{interface}_x{scale:g}"] = r
-            lat, jit = r["latency"], r["jitter"]
-            lat_text = (f"latency median {lat['median_ms']:.3f} p99 {lat['p99_ms']:.3f} max {lat['max_ms']:.3f} ms"
-                        if lat else "no answer in time")  # fmt: skip
-            print(f"real time {interface} x{scale:g} ({1000 * scale:.0f} Hz wall): {lat_text}; jitter median "
-                  f"{jit['median_ms']:.3f} p99 {jit['p99_ms']:.3f} max {jit['max_ms']:.3f} ms; deadline misses "
-                  f"{r['deadline_misses']}/{r['cycles']}, overruns {r['overruns']}")  # fmt: skip
+            lat, jit, late = r["latency"], r["jitter"], r["lateness"]
+            lat_text = (f"cycle latency median {lat['median_ms']:.3f} p99 {lat['p99_ms']:.3f} max {lat['max_ms']:.3f} "
+                        "ms" if lat else "no answer in time")  # fmt: skip
+            misses = r["deadline_misses"] / max(1, r["cycles"])
+            ok = lat is not None and lat["p99_ms"] <= TARGET_P99_MS and misses <= TARGET_MISSED
+            print(f"real time {interface} x{scale:g} ({1000 * scale:.0f} Hz wall): {lat_text}; lateness p99 "
+                  f"{late['p99_ms']:.3f} max {late['max_ms']:.3f} ms; jitter median {jit['median_ms']:.3f} p99 "
+                  f"{jit['p99_ms']:.3f} max {jit['max_ms']:.3f} ms; deadline misses {r['deadline_misses']}/"
+                  f"{r['cycles']} ({100 * misses:.2f} %), overruns {r['overruns']}; target p99 <= "
+                  f"{TARGET_P99_MS} ms, <= {100 * TARGET_MISSED:g} % misses: {'PASS' if ok else 'FAIL'}")  # fmt: skip
     if args.json is not None:
         with args.json.open("a", encoding="utf-8") as fh:
             fh.write(json.dumps(doc) + "\n")

@@ -409,6 +409,8 @@ def _cmd_hil(args: argparse.Namespace) -> int:
         stop.set()  # checked every cycle, in case the interrupt below lands where it is swallowed
         raise KeyboardInterrupt
 
+    if not 0.0 <= args.max_missed <= 100.0:
+        raise CliError(f"--max-missed is a percentage 0..100, got {args.max_missed:g}")
     cal = _load(args)
     road, duration = _road_and_duration(args, cal)
     if args.external_ecu and args.ecu is not None:
@@ -422,7 +424,7 @@ def _cmd_hil(args: argparse.Namespace) -> int:
             response_timeout_s=args.response_timeout, faults=[parse_fault(f) for f in args.fault or ()],
             tester=[parse_tester_action(t) for t in args.tester or ()], imperfections=_imperfections(args),
             log_path=None if args.log_format == "none" else out_dir / "bus", log_format=args.log_format,
-            progress=_progress("hil", args.quiet), stop=stop,
+            progress=_progress("hil", args.quiet), stop=stop, rt_priority=args.rt_priority, cpu=args.cpu,
         )  # fmt: skip
         cfg.check()
         if args.calibration is not None and cfg.resolved_ecu() == "process":
@@ -461,6 +463,10 @@ def _cmd_hil(args: argparse.Namespace) -> int:
     log = f", bus log {result.bus_log}" if result.bus_log else ""
     print(f"wrote {out_dir / 'metrics.json'}, {out_dir / 'hil.json'}, time series ({args.format}){log} and "
           f"{sum(p.suffix == '.png' for p in written)} plots to {out_dir}")  # fmt: skip
+    verdict = None if result.realtime is None else result.realtime.verdict(args.max_missed / 100.0)
+    if verdict is not None:
+        print(f"frac: {verdict}", file=sys.stderr)
+        return 1
     return 0
 
 
@@ -627,6 +633,15 @@ def _add_hil_parser(sub: Any) -> None:
     p.add_argument("--timing", choices=("lockstep", "realtime"), default="lockstep",
                    help="lockstep: wait for each cycle's answer (deterministic); realtime: absolute wall-clock "
                         "deadlines at the control rate")  # fmt: skip
+    p.add_argument("--max-missed", type=float, default=0.1, metavar="PCT",
+                   help="realtime: most deadline misses allowed, %% of cycles; more fails the run with exit 1 and a "
+                        "one-line verdict, after the results are written (default: %(default)g)")  # fmt: skip
+    p.add_argument("--rt-priority", type=int, default=0, metavar="N",
+                   help="realtime: ask SCHED_FIFO priority N (1..99) for the plant node; said in the report when "
+                        "not permitted (default: 0, not asked: on a shared machine a spinning FIFO task starves "
+                        "others)")  # fmt: skip
+    p.add_argument("--cpu", type=int, default=None, metavar="N",
+                   help="realtime: pin the plant node to CPU N (default: not pinned)")
     p.add_argument("--time-scale", type=float, default=1.0, metavar="X",
                    help="realtime: wall-clock rate = control rate x X (0.1: ten times slower)")  # fmt: skip
     p.add_argument("--response-timeout", type=float, default=2.0, metavar="S",

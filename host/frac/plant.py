@@ -688,6 +688,7 @@ class FullCarPlant:
         self._state = np.zeros((self.n_cars, STATE_SIZE))
         self._command = np.zeros((self.n_cars, N_CORNERS))
         self._road = np.zeros((self.n_cars, N_CORNERS))
+        self._work = rk4_work()  # RK4 scratch owned by the plant: a step allocates nothing in the kernel
         self._steps = 0
 
     @property
@@ -732,7 +733,7 @@ class FullCarPlant:
             raise PlantError(
                 f"z_half must have shape {(self.road_points_per_step, self.n_cars, N_CORNERS)}, got {z.shape}"
             )
-        code = _advance(self._state, z, u, self.step_s, self.substeps, self.params)
+        code = advance_work(self._state, z, u, self.step_s, self.substeps, self.params, self._work)
         if code == 1:
             raise PlantError("u_cmd contains a non-finite force")
         if code == 2:

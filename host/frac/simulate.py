@@ -26,7 +26,7 @@ from frac.compiled_loop import BODY_FIELDS, CORNER_FIELDS, CompiledStep, Recordi
 from frac.controllers import Controller, make_controller
 from frac.corners import CORNERS
 from frac.metrics import ride_metrics
-from frac.plant import FullCarPlant, Imperfections, PlantOutputs, record_outputs
+from frac.plant import FullCarPlant, Imperfections, PlantOutputs, record_outputs_work, rk4_work
 from frac.road import Road
 
 #: Signals recorded by default: name -> (PlantOutputs field or state column, per-corner?)
@@ -129,6 +129,7 @@ class Recorder:
         self._body = [(self._rec[nm], col) for nm, col in BODY_SIGNALS.items() if nm in self._rec]
         self._fields = [(self._rec[nm], getattr(self._out, f)) for nm, f in OUTPUT_SIGNALS.items() if nm in self._rec]
         self._diag: dict[str, np.ndarray] = {}
+        self._work = rk4_work()
 
     @property
     def active(self) -> bool:
@@ -138,7 +139,7 @@ class Recorder:
         self, k: int, plant: FullCarPlant, z: np.ndarray, u: np.ndarray, diagnostics: dict[str, np.ndarray] | None
     ) -> None:
         state = plant.state
-        record_outputs(state, z, u, plant.params, self._out)
+        record_outputs_work(state, z, u, plant.params, self._out, self._work)
         for arr, col in self._body:
             arr[k] = state[:, col]
         for arr, src in self._fields:

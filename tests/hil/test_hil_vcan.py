@@ -140,7 +140,8 @@ def test_realtime_on_vcan_reports_latency_jitter_and_misses(calibration: Calibra
                         response_timeout_s=5.0)  # fmt: skip
         r = run_hil(calibration, cfg).realtime
         assert r is not None and r.cycles == 300
-        assert r.latency is not None and r.jitter is not None and r.jitter.n == 300
+        assert r.latency is not None and r.jitter is not None and r.jitter.n == 299
+        assert r.lateness is not None and r.lateness.n == 300
         assert r.latency.n == r.cycles - r.missing_commands, "every cycle is answered in time, late or never"
         assert r.latency.median_ms <= r.latency.p99_ms <= r.latency.max_ms
         figures[f"realtime_scale_{scale:g}"] = r.as_dict()

@@ -3,8 +3,11 @@
 * **latency** of cycle ``k``: from the plant node's send of the cycle's last sensor frame to its
   receipt of the ActuatorCmd that answers that set (``time.perf_counter``, so it includes both
   nodes' Python/driver overhead: it is the round trip the plant sees).
-* **jitter**: how late the plant woke for cycle ``k`` against its ABSOLUTE deadline
-  ``t0 + k·T/scale`` (never re-anchored).
+* **lateness**: how late the plant woke for cycle ``k`` against its ABSOLUTE deadline
+  ``t0 + k·T/scale`` (never re-anchored); a slow start shows here for every later cycle only
+  if the node never catches up.
+* **jitter**: how far each wake-up interval is from the period, ``|(w_k − w_{k−1}) − T/scale|``:
+  the true cycle-to-cycle jitter (a constant lateness has none).
 * **deadline miss**: cycle ``k``'s command had not arrived when the plant had to apply it
   (at the next deadline); the actuator then keeps its previous command.
 * **overrun**: the plant itself woke more than one period after a deadline.
@@ -50,6 +53,20 @@ class RealTimeReport:
     late_commands: int
     missing_commands: int
     overruns: int
+    lateness: Stats | None = None
+    setup: str = ""  # what the node got: affinity, scheduling policy, GC (said when not permitted)
+
+    @property
+    def miss_fraction(self) -> float:
+        """Deadline misses / cycles (0 for an empty run)."""
+        return self.deadline_misses / self.cycles if self.cycles else 0.0
+
+    def verdict(self, max_missed_fraction: float) -> str | None:
+        """One line when the misses exceed ``max_missed_fraction`` (e.g. 0.001), else None."""
+        if self.miss_fraction <= max_missed_fraction:
+            return None
+        return (f"real time FAILED: {self.deadline_misses} of {self.cycles} deadlines missed "
+                f"({100 * self.miss_fraction:.2f} % > {100 * max_missed_fraction:g} %)")  # fmt: skip
 
     def as_dict(self) -> dict[str, object]:
         return asdict(self)
@@ -57,30 +74,48 @@ class RealTimeReport:
     def lines(self) -> list[str]:
         rate = 1 / self.period_s
         out = [f"real time: {self.cycles} cycles at {rate:.0f} Hz wall clock (time scale {self.time_scale:g})"]
-        out.append(f"  ECU response latency: {self.latency.line() if self.latency else 'no answer measured'}")
-        out.append(f"  wake-up jitter:       {self.jitter.line() if self.jitter else 'n/a'}")
-        out.append(f"  deadline misses {self.deadline_misses} (late commands {self.late_commands}, never answered "
-                   f"{self.missing_commands}), plant overruns {self.overruns}")  # fmt: skip
+        if self.setup:
+            out.append(f"  plant node: {self.setup}")
+        out.append(f"  cycle latency (sensor frames sent -> ActuatorCmd received): "
+                   f"{self.latency.line() if self.latency else 'no answer measured'}")  # fmt: skip
+        late = self.lateness.line() if self.lateness else "n/a"
+        jitter = self.jitter.line() if self.jitter else "n/a"
+        out.append(f"  wake-up lateness against the absolute deadline: {late}")
+        out.append(f"  jitter (wake-up interval - period):              {jitter}")
+        out.append(f"  deadline misses {self.deadline_misses} = {100 * self.miss_fraction:.3f} % (late commands "
+                   f"{self.late_commands}, never answered {self.missing_commands}), "
+                   f"plant overruns {self.overruns}")  # fmt: skip
         return out
 
 
 class RealTimeMonitor:
     """Collects the samples of :class:`RealTimeReport` during a run."""
 
-    def __init__(self, period_s: float, time_scale: float) -> None:
+    def __init__(self, period_s: float, time_scale: float, n_cycles: int = 0, setup: str = "") -> None:
         self.period_s = period_s
         self.time_scale = time_scale
+        self.setup = setup
         self.latency_s: list[float] = []
         self.jitter_s: list[float] = []
+        # preallocated, so recording a cycle allocates nothing (lists above only grow when they must)
+        self._lateness = np.zeros(max(n_cycles, 1))
+        self._jitter = np.zeros(max(n_cycles, 1))
+        self._last_wake: float | None = None
         self.deadline_misses = 0
         self.late_commands = 0
         self.overruns = 0
         self.cycles = 0
 
     def woke(self, deadline: float, now: float) -> None:
-        self.cycles += 1
         late = max(0.0, now - deadline)
-        self.jitter_s.append(late)
+        jitter = 0.0 if self._last_wake is None else abs((now - self._last_wake) - self.period_s)
+        self._last_wake = now
+        if self.cycles < self._lateness.size:
+            self._lateness[self.cycles] = late
+            self._jitter[self.cycles] = jitter
+        else:
+            self.jitter_s.append(jitter)
+        self.cycles += 1
         if late > self.period_s:
             self.overruns += 1
 
@@ -94,6 +129,8 @@ class RealTimeMonitor:
 
     def report(self) -> RealTimeReport:
         missing = max(0, self.deadline_misses - self.late_commands)
+        n = min(self.cycles, self._lateness.size)
+        jitter = [*self._jitter[1:n].tolist(), *self.jitter_s]
         return RealTimeReport(self.cycles, self.period_s, self.time_scale, Stats.of(self.latency_s),
-                              Stats.of(self.jitter_s), self.deadline_misses, self.late_commands, missing,
-                              self.overruns)  # fmt: skip
+                              Stats.of(jitter), self.deadline_misses, self.late_commands, missing,
+                              self.overruns, Stats.of(self._lateness[:n].tolist()), self.setup)  # fmt: skip

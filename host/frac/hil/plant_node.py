@@ -30,6 +30,9 @@ docs/ecu.md section 4).
 from __future__ import annotations
 
 import collections
+import contextlib
+import gc
+import os
 import threading
 import time
 from collections.abc import Callable
@@ -70,6 +73,44 @@ _SENSOR_ID_SET = frozenset(SENSOR_IDS.values())
 _STALE_CYCLES = 50  # real time without a reference: an unanswered cycle older than this is given up
 
 
+def enter_realtime(cpu: int | None, priority: int) -> tuple[str, Callable[[], None]]:
+    """Pin this process to ``cpu`` and ask for SCHED_FIFO ``priority`` where asked and permitted.
+
+    Returns a one-line description of what the node got (saying what was refused and why) and a
+    function that puts affinity and policy back as they were.
+    """
+    said: list[str] = []
+    undo: list[Callable[[], None]] = []
+    if cpu is not None:
+        try:
+            before = os.sched_getaffinity(0)
+            os.sched_setaffinity(0, {cpu})
+            undo.append(lambda: os.sched_setaffinity(0, before))
+            said.append(f"pinned to CPU {cpu}")
+        except (OSError, ValueError) as exc:
+            said.append(f"CPU {cpu} affinity refused ({getattr(exc, 'strerror', None) or exc})")
+    else:
+        said.append("CPU affinity not asked (--cpu)")
+    if priority > 0:
+        try:
+            policy, param = os.sched_getscheduler(0), os.sched_getparam(0)
+            os.sched_setscheduler(0, os.SCHED_FIFO, os.sched_param(priority))
+            undo.append(lambda: os.sched_setscheduler(0, policy, param))
+            said.append(f"SCHED_FIFO priority {priority}")
+        except (OSError, AttributeError) as exc:
+            said.append(f"SCHED_FIFO {priority} not permitted ({getattr(exc, 'strerror', None) or exc})")
+    else:
+        said.append("normal scheduling (SCHED_FIFO not asked, --rt-priority)")
+    said.append("GC off in the loop")
+
+    def restore() -> None:
+        for fn in reversed(undo):
+            with contextlib.suppress(OSError):
+                fn()
+
+    return ", ".join(said), restore
+
+
 class EcuEndpoint(Protocol):
     """What the plant node needs from the ECU it talks to (in-process, process or external)."""
 
@@ -92,6 +133,9 @@ class NodeSettings:
     time_scale: float = 1.0  # real time: wall-clock period = control period / time_scale
     actuator_timeout_cycles: int = 3
     fault_wait_s: float = 0.05  # lockstep without reference: wait for an answer inside fault windows
+    spin_s: float = 200e-6  # real time: sleep to this long before each deadline, then spin to it
+    rt_priority: int = 0  # real time: SCHED_FIFO priority to ask for (0: leave the scheduler alone)
+    cpu: int | None = None  # real time: pin the plant node to this CPU (None: leave affinity alone)
 
 
 @dataclass
@@ -177,6 +221,7 @@ class PlantNode:
         self._warm_up()
         self._counters = [0, 0, 0, 0]
         self._u_raw: tuple[int, int, int, int] = (0, 0, 0, 0)
+        self._u = np.zeros((1, 4))
         self._silent_cycles = 0
         self._last_act_counter: int | None = None
         self._ref_alive = True
@@ -390,7 +435,8 @@ class PlantNode:
             if self._silent_cycles >= self.settings.actuator_timeout_cycles:
                 self._u_raw = (0, 0, 0, 0)
         self.forces_raw[k] = self._u_raw
-        u = np.asarray(self._u_raw, dtype=np.float64).reshape(1, 4)
+        u = self._u
+        u[0, :] = self._u_raw
         z_half = self._z_all[k * self._stride : (k + 1) * self._stride + 1]
         self.recorder.record(k, self.plant, z_half[0], u, None)
         self.plant.step(u, z_half)
@@ -438,16 +484,22 @@ class PlantNode:
     def _run_realtime(self) -> None:
         s = self.settings
         wall_period = self.period_s / s.time_scale
-        monitor = RealTimeMonitor(wall_period, s.time_scale)
+        setup, restore = enter_realtime(s.cpu, s.rt_priority)
+        monitor = RealTimeMonitor(wall_period, s.time_scale, self.n_steps, setup)
         pending: collections.deque[_Pending] = collections.deque()
+        gc.collect()
+        gc_was_enabled = gc.isenabled()
+        gc.disable()  # no collector pause inside the loop; everything of the run is allocated already
         t0 = time.perf_counter() + 0.02
         last_answer = t0
         try:
             for k in range(self.n_steps):
                 deadline = t0 + k * wall_period
                 now = time.perf_counter()
-                if now < deadline:
-                    time.sleep(deadline - now)
+                if deadline - now > s.spin_s:
+                    time.sleep(deadline - now - s.spin_s)
+                while time.perf_counter() < deadline:
+                    pass  # the short spin: a sleep's wake-up error is not in the deadline
                 monitor.woke(deadline, time.perf_counter())
                 self._now_us = round(k * self.period_s * 1e6)
                 self._ecu_events(k)
@@ -497,6 +549,9 @@ class PlantNode:
                 self._apply_and_step(k, latest, n)
                 self._report_progress(k)
         finally:
+            if gc_was_enabled:
+                gc.enable()
+            restore()
             self.realtime = monitor.report()
 
     # ------------------------------------------------------------------ results

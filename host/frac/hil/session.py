@@ -18,6 +18,7 @@ ECU choices (:attr:`HilConfig.ecu`):
 from __future__ import annotations
 
 import contextlib
+import os
 import threading
 import time
 from collections.abc import Callable, Sequence
@@ -83,6 +84,8 @@ class HilConfig:
     ecu_ready_timeout_s: float = 10.0
     progress: Callable[[float], None] | None = None
     stop: threading.Event | None = None  # set it to end the run at the next cycle (as an interrupt)
+    rt_priority: int = 0  # real time: SCHED_FIFO priority for the plant node (0: not asked)
+    cpu: int | None = None  # real time: pin the plant node to this CPU (None: not asked)
 
     def resolved_ecu(self) -> str:
         kind = self.ecu or ("in-process" if self.interface == "virtual" else "process")
@@ -108,6 +111,10 @@ class HilConfig:
             raise HilError(f"response timeout must be > 0 s, got {self.response_timeout_s}")
         if self.actuator_timeout_cycles < 1:
             raise HilError(f"actuator timeout must be >= 1 cycle, got {self.actuator_timeout_cycles}")
+        if not 0 <= self.rt_priority <= 99:
+            raise HilError(f"real-time priority must be 0..99, got {self.rt_priority}")
+        if self.cpu is not None and self.cpu not in os.sched_getaffinity(0):
+            raise HilError(f"CPU {self.cpu} is not available to this process (have {sorted(os.sched_getaffinity(0))})")
         if any(f.kind == "ecu_kill" for f in self.faults) and self.resolved_ecu() == "external":
             raise HilError("fault ecu_kill needs an ECU the harness runs (not --external-ecu)")
         self.resolved_ecu()
@@ -208,7 +215,8 @@ def run_hil(cal: Calibration, cfg: HilConfig) -> HilResult:
             imperfections=cfg.imperfections, log=log,
             injector=FaultInjector(cfg.faults, period, n_cycles),
             tester=Tester(cfg.tester, period), reference=reference,
-            settings=NodeSettings(cfg.timing, cfg.response_timeout_s, cfg.time_scale, cfg.actuator_timeout_cycles),
+            settings=NodeSettings(cfg.timing, cfg.response_timeout_s, cfg.time_scale, cfg.actuator_timeout_cycles,
+                                  rt_priority=cfg.rt_priority, cpu=cfg.cpu),
             channel=cfg.channel, progress=cfg.progress, stop=cfg.stop,
         )  # fmt: skip
         if isinstance(ecu, InProcessEcuNode):
