@@ -153,11 +153,34 @@ def test_sigterm_keeps_the_cycles_done_and_exits_130(tmp_path: Path) -> None:
 
 def test_realtime_on_the_virtual_bus_reports_its_figures(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
     rc, stdout, _ = run_cli(["hil", "--timing", "realtime", "--time-scale", "0.25", "--duration", "0.2", "--quiet",
-                             "--no-plots", "--out", str(tmp_path)], capsys)  # fmt: skip
-    assert rc == 0 and "ECU response latency: median" in stdout and "deadline misses" in stdout
+                             "--no-plots", "--max-missed", "100", "--out", str(tmp_path)], capsys)  # fmt: skip
+    assert rc == 0 and "cycle latency (sensor frames sent -> ActuatorCmd received): median" in stdout
+    assert "deadline misses" in stdout and "lateness" in stdout and "jitter (wake-up interval - period)" in stdout
+    assert "GC off in the loop" in stdout and "SCHED_FIFO not asked" in stdout
     rt = json.loads((tmp_path / "hil.json").read_text())["realtime"]
-    assert rt["cycles"] == 200 and rt["jitter"]["n"] == 200
+    assert rt["cycles"] == 200 and rt["lateness"]["n"] == 200 and rt["jitter"]["n"] == 199
     assert rt["latency"]["n"] == rt["cycles"] - rt["missing_commands"]
+
+
+def test_realtime_misses_beyond_max_missed_fail_the_run_after_writing_it(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    """At 20x real time (a 50 µs wall-clock period) no Python cycle keeps its deadline."""
+    rc, _, stderr = run_cli(["hil", "--timing", "realtime", "--time-scale", "20", "--duration", "0.2", "--quiet",
+                             "--no-plots", "--out", str(tmp_path)], capsys)  # fmt: skip
+    rt = json.loads((tmp_path / "hil.json").read_text())["realtime"]
+    assert rt["deadline_misses"] >= 20
+    assert rc == 1
+    verdict = [line for line in stderr.splitlines() if "real time FAILED" in line]
+    assert len(verdict) == 1 and f"{rt['deadline_misses']} of 200 deadlines missed" in verdict[0]
+    assert "> 0.1 %" in verdict[0]
+
+
+def test_bad_max_missed_and_refused_rt_options_are_one_line(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    rc, _, stderr = run_cli(["hil", "--timing", "realtime", "--max-missed", "-1", "--out", str(tmp_path)], capsys)
+    assert rc == 2 and "--max-missed is a percentage" in stderr
+    rc, _, stderr = run_cli(["hil", "--timing", "realtime", "--cpu", "4096", "--out", str(tmp_path)], capsys)
+    assert rc == 2 and "CPU 4096 is not available" in stderr
 
 
 def test_deprecated_ecu_kind_embedded_resolves_to_in_process(calibration) -> None:
