@@ -39,7 +39,6 @@ def _spec(tmp_path: Path, text: str = STUDY):
     return load_spec(path), path
 
 
-@pytest.mark.slow
 def test_same_seeds_give_identical_tables_on_one_and_two_workers(tmp_path: Path, capsys: pytest.CaptureFixture[str]):
     spec, path = _spec(tmp_path)
     one = run_study(spec, workers=1)

@@ -155,8 +155,9 @@ def test_page_needs_no_network(report: Path) -> None:
 
 def test_manifest_says_complete_and_lists_the_files(report: Path) -> None:
     run = json.loads((report / "run.json").read_text())
-    assert run["complete"] is True and run["configuration"] == "quick"
-    assert set(run["files"]) == {p.name for p in report.iterdir() if p.name != "run.json"}
+    assert run["status"] == "complete" and run["command"] == "report" and run["settings"]["configuration"] == "quick"
+    assert {f["name"] for f in run["files"]} == {p.name for p in report.iterdir() if p.name != "run.json"}
+    assert all(f["sha256"] and f["bytes"] == (report / f["name"]).stat().st_size for f in run["files"])
     assert len(run["calibrations"]) == 1 and len(run["calibrations"][0]["sha256"]) == 64
 
 
@@ -274,3 +275,11 @@ def test_report_figures_leave_the_global_backend_alone() -> None:
     fig.subplots().plot([0, 1], [0, 1])
     assert isinstance(fig.canvas, FigureCanvasAgg)
     assert matplotlib.get_backend() == before
+
+
+def test_a_folder_with_a_report_is_refused_without_overwrite(report: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    before = {p.name: p.stat().st_mtime_ns for p in report.iterdir()}
+    assert main(["report", "--quick", "--quiet", "--out", str(report)]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "is not empty" in err[0] and "--overwrite" in err[0]
+    assert {p.name: p.stat().st_mtime_ns for p in report.iterdir()} == before, "the refused run touched the folder"
