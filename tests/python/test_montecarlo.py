@@ -117,5 +117,13 @@ def test_the_command_refuses_bad_input_in_one_line(tmp_path: Path, capsys: pytes
     assert main(["montecarlo", "--scheduler", "http://x", "--cars", "1", "--out", str(tmp_path / "o")]) == 2
     assert "tcp://HOST:PORT" in capsys.readouterr().err
     assert not (tmp_path / "o" / "montecarlo.parquet").exists()
+    assert main(["montecarlo", "--cars", "4", "--max-memory-gb", "1e-6", "--out", str(tmp_path / "o")]) == 2
+    assert "memory" in capsys.readouterr().err
+    (tmp_path / "full").mkdir()
+    (tmp_path / "full" / "mine.txt").write_text("keep", encoding="utf-8")
+    full = str(tmp_path / "full")
+    assert main(["montecarlo", "--cars", "1", "--duration", "0.1", "--workers", "1", "--out", full]) == 2
+    assert "one folder holds one run" in capsys.readouterr().err
+    assert (tmp_path / "full" / "mine.txt").read_text(encoding="utf-8") == "keep"
     assert main(["montecarlo", "--print-example"]) == 0
     assert parse_spec(__import__("tomllib").loads(capsys.readouterr().out)).cars == 256

@@ -28,8 +28,9 @@ cluster with one worker process per core; --scheduler tcp://HOST:PORT runs on an
 
 Output folder: montecarlo.parquet (one row per controller and car: the sampled parameters and every
 ride metric of docs/metrics.md), montecarlo_violin.png and montecarlo_cdf.png (distribution of the
-key metrics per controller). The files are written when the study is complete; a failed or
-interrupted study leaves the folder as it was. Method and measured speed: docs/montecarlo.md.
+key metrics per controller) and run.json (docs/results.md). The files are written when the study is
+complete; one folder holds one run (--overwrite replaces it). Method and measured speed:
+docs/montecarlo.md.
 """
 
 EPILOG = """\
@@ -69,6 +70,9 @@ def add_parser(subparsers: Any) -> argparse.ArgumentParser:
                    help="output folder (default: %(default)s)")  # fmt: skip
     g.add_argument("--no-plots", action="store_true", help="skip the PNG plots")
     g.add_argument("--quiet", action="store_true", help="no progress lines")
+    from frac.cli import add_results_options
+
+    add_results_options(p)
     p.set_defaults(func=run)
     return p
 
@@ -102,23 +106,18 @@ def _summary(table: Any, controllers: tuple[str, ...]) -> str:
 
 def run(args: argparse.Namespace) -> int:
     """The ``frac montecarlo`` command."""
-    from frac.montecarlo.engine import chunks, run_study
+    from frac.montecarlo.engine import check_scheduler, chunks, run_study
     from frac.montecarlo.spec import EXAMPLE, load_spec
 
     if args.print_example:
         sys.stdout.write(EXAMPLE)
         return 0
     spec = _overridden(load_spec(args.study), args)
-    if args.calibration is not None:
-        from frac.calibration import load_calibration
-
-        load_calibration(args.calibration)  # a bad file is one line here, not in every worker
     calibration = None if args.calibration is None else str(args.calibration)
-    out_dir: Path = args.out
-    try:
-        out_dir.mkdir(parents=True, exist_ok=True)
-    except OSError as exc:
-        raise MonteCarloError(f"cannot create output folder {out_dir}: {exc.strerror}") from None
+    if args.scheduler is not None:
+        check_scheduler(args.scheduler)
+    if args.workers is not None and args.workers < 1:
+        raise MonteCarloError(f"--workers must be >= 1, got {args.workers}")
     n_tasks = len(chunks(spec))
     started = time.perf_counter()
     if not args.quiet:
@@ -133,20 +132,29 @@ def run(args: argparse.Namespace) -> int:
                              f"{rows * spec.duration_s / max(wall, 1e-9):8.0f} car-s/s{end}")  # fmt: skip
             sys.stderr.flush()
 
-    table = run_study(spec, calibration, scheduler=args.scheduler, workers=args.workers, progress=progress)
-    wall = time.perf_counter() - started
-    target = out_dir / "montecarlo.parquet"
-    partial = out_dir / "montecarlo.parquet.partial"
-    table.attrs = {}
-    table.to_parquet(partial, engine="pyarrow", index=False)
-    partial.replace(target)
-    written = [target]
-    if not args.no_plots:
-        from frac.montecarlo.plot import plot_distributions
+    from frac.calibration import load_calibration
+    from frac.cli import limits_of, results_dir
+    from frac.montecarlo.run import METRIC_SIGNALS
+    from frac.resources import plan
+    from frac.results_dir import atomic_output
+    from frac.simulate import estimate_simulation
 
-        for stale in out_dir.glob("montecarlo_*.png"):
-            stale.unlink()
-        written += plot_distributions(table, out_dir, spec.controllers)
+    cal = load_calibration(args.calibration)
+    limits = limits_of(args)  # per task: one chunk of cars in one worker
+    plan(estimate_simulation(cal, spec.duration_s, spec.chunk_cars, spec.chunk_cars, METRIC_SIGNALS, False), limits)
+    with results_dir(args, "montecarlo", [cal.source]) as rd:
+        out_dir: Path = rd.path
+        table = run_study(spec, calibration, scheduler=args.scheduler, workers=args.workers, progress=progress,
+                          limits=limits)  # fmt: skip
+        wall = time.perf_counter() - started
+        target = out_dir / "montecarlo.parquet"
+        with atomic_output(target) as tmp:
+            table.to_parquet(tmp, engine="pyarrow", index=False)
+        written = [target]
+        if not args.no_plots:
+            from frac.montecarlo.plot import plot_distributions
+
+            written += plot_distributions(table, out_dir, spec.controllers)
     print(_summary(table, spec.controllers))
     print(f"\n{len(table)} car-runs in {wall:.1f} s ({len(table) * spec.duration_s / wall:.0f} car-seconds per second)")
     for path in written:

@@ -17,17 +17,23 @@ from typing import Any
 from frac.montecarlo.errors import MonteCarloError
 from frac.montecarlo.run import run_chunk
 from frac.montecarlo.spec import StudySpec
+from frac.resources import Limits
 
 #: progress(done_tasks, all_tasks, cars_done)
 Progress = Callable[[int, int, int], None]
+
+
+def check_scheduler(scheduler: str) -> None:
+    """A scheduler address Dask can dial (``tcp://HOST:PORT``, ``tls://``), else one line."""
+    if not scheduler.startswith(("tcp://", "tls://", "inproc://")):
+        raise MonteCarloError(f"--scheduler must look like tcp://HOST:PORT, got {scheduler!r}")
 
 
 def _client(scheduler: str | None, workers: int | None) -> Any:
     from distributed import Client, LocalCluster
 
     if scheduler is not None:
-        if not scheduler.startswith(("tcp://", "tls://", "inproc://")):
-            raise MonteCarloError(f"--scheduler must look like tcp://HOST:PORT, got {scheduler!r}")
+        check_scheduler(scheduler)
         try:
             return Client(scheduler, timeout="10s")
         except (OSError, TimeoutError) as exc:
@@ -47,7 +53,8 @@ def chunks(spec: StudySpec) -> list[tuple[str, int, int]]:
 
 
 def run_study(spec: StudySpec, calibration: str | None = None, *, scheduler: str | None = None,
-              workers: int | None = None, progress: Progress | None = None) -> Any:  # fmt: skip
+              workers: int | None = None, progress: Progress | None = None,
+              limits: Limits | None = None) -> Any:  # fmt: skip
     """Every task of ``spec`` on Dask; returns a pandas DataFrame, one row per (controller, car)."""
     import pandas as pd
     from distributed import as_completed
@@ -55,7 +62,7 @@ def run_study(spec: StudySpec, calibration: str | None = None, *, scheduler: str
     tasks = chunks(spec)
     client = _client(scheduler, workers)
     try:
-        futures = [client.submit(run_chunk, spec, calibration, c, a, b, pure=False) for c, a, b in tasks]
+        futures = [client.submit(run_chunk, spec, calibration, c, a, b, limits, pure=False) for c, a, b in tasks]
         rows: list[dict[str, Any]] = []
         for done, fut in enumerate(as_completed(futures), start=1):
             rows.extend(fut.result())

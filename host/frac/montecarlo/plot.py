@@ -17,16 +17,14 @@ KEY_METRICS = {
 
 
 def plot_distributions(table: Any, out_dir: Path, controllers: tuple[str, ...]) -> list[Path]:
-    """Write montecarlo_violin.png and montecarlo_cdf.png; return their paths."""
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+    """Write montecarlo_violin.png and montecarlo_cdf.png (atomically, no pyplot); return their paths."""
+    from frac.report.canvas import new_figure, save_figure
 
     metrics = [m for m in KEY_METRICS if m in table.columns]
     paths = []
     for kind in ("violin", "cdf"):
-        fig, axes = plt.subplots(1, len(metrics), figsize=(4.2 * len(metrics), 3.8), squeeze=False)
+        fig = new_figure((4.2 * len(metrics), 3.8))
+        axes = fig.subplots(1, len(metrics), squeeze=False)
         for ax, metric in zip(axes[0], metrics, strict=True):
             data = [table.loc[table["controller"] == c, metric].to_numpy(dtype=float) for c in controllers]
             if kind == "violin":
@@ -42,10 +40,5 @@ def plot_distributions(table: Any, out_dir: Path, controllers: tuple[str, ...]) 
                 ax.legend(fontsize=8)
             ax.grid(alpha=0.3)
         n_cars = int((table["controller"] == controllers[0]).sum())
-        fig.suptitle(f"Monte-Carlo: {n_cars} cars per controller")
-        fig.tight_layout()
-        path = out_dir / f"montecarlo_{kind}.png"
-        fig.savefig(path, dpi=110)
-        plt.close(fig)
-        paths.append(path)
+        paths.append(save_figure(fig, f"Monte-Carlo: {n_cars} cars per controller", out_dir / f"montecarlo_{kind}.png"))
     return paths
