@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import itertools
 import json
+import re
 import shutil
 import signal
 import subprocess
@@ -65,7 +66,9 @@ def test_bus_log_is_read_by_cantools_and_can_utils(tmp_path: Path) -> None:
     assert cli.main(["hil", "--duration", "0.02", "--out", str(out), "--quiet", "--no-plots"]) == 0
     log = out / "bus.log"
     first = log.read_text().splitlines()[0]
-    assert first == "(0.000000) vcan0 110##" + first.split("##")[1] and first.endswith(" T")
+    # wall-clock start + simulated time (a 1970 stamp made log2asc write a header per frame)
+    assert re.fullmatch(r"\((\d{10})\.\d{6}\) vcan0 110##[0-9A-F]+ T", first), first
+    assert abs(float(first[1:18]) - time.time()) < 600
     dec = subprocess.run([*FRAC[:1], "-m", "cantools", "decode", str(REPO_ROOT / "dbc/frac.dbc")],
                          stdin=log.open(), capture_output=True, text=True, check=True)  # fmt: skip
     assert dec.stdout.count("SensorFL(") == 20 and dec.stdout.count("ActuatorCmd(") == 20
@@ -163,11 +166,34 @@ def test_sigterm_keeps_the_cycles_done_and_exits_130(tmp_path: Path) -> None:
 
 def test_realtime_on_the_virtual_bus_reports_its_figures(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
     rc, stdout, _ = run_cli(["hil", "--timing", "realtime", "--time-scale", "0.25", "--duration", "0.2", "--quiet",
-                             "--no-plots", "--out", str(tmp_path)], capsys)  # fmt: skip
-    assert rc == 0 and "ECU response latency: median" in stdout and "deadline misses" in stdout
+                             "--no-plots", "--max-missed", "100", "--out", str(tmp_path)], capsys)  # fmt: skip
+    assert rc == 0 and "cycle latency (sensor frames sent -> ActuatorCmd received): median" in stdout
+    assert "deadline misses" in stdout and "lateness" in stdout and "jitter (wake-up interval - period)" in stdout
+    assert "GC off in the loop" in stdout and "SCHED_FIFO not asked" in stdout
     rt = json.loads((tmp_path / "hil.json").read_text())["realtime"]
-    assert rt["cycles"] == 200 and rt["jitter"]["n"] == 200
+    assert rt["cycles"] == 200 and rt["lateness"]["n"] == 200 and rt["jitter"]["n"] == 199
     assert rt["latency"]["n"] == rt["cycles"] - rt["missing_commands"]
+
+
+def test_realtime_misses_beyond_max_missed_fail_the_run_after_writing_it(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    """At 20x real time (a 50 µs wall-clock period) no Python cycle keeps its deadline."""
+    rc, _, stderr = run_cli(["hil", "--timing", "realtime", "--time-scale", "20", "--duration", "0.2", "--quiet",
+                             "--no-plots", "--out", str(tmp_path)], capsys)  # fmt: skip
+    rt = json.loads((tmp_path / "hil.json").read_text())["realtime"]
+    assert rt["deadline_misses"] >= 20
+    assert rc == 1
+    verdict = [line for line in stderr.splitlines() if "real time FAILED" in line]
+    assert len(verdict) == 1 and f"{rt['deadline_misses']} of 200 deadlines missed" in verdict[0]
+    assert "> 0.1 %" in verdict[0]
+
+
+def test_bad_max_missed_and_refused_rt_options_are_one_line(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    rc, _, stderr = run_cli(["hil", "--timing", "realtime", "--max-missed", "-1", "--out", str(tmp_path)], capsys)
+    assert rc == 2 and "--max-missed is a percentage" in stderr
+    rc, _, stderr = run_cli(["hil", "--timing", "realtime", "--cpu", "4096", "--out", str(tmp_path)], capsys)
+    assert rc == 2 and "CPU 4096 is not available" in stderr
 
 
 def test_deprecated_ecu_kind_embedded_resolves_to_in_process(calibration) -> None:
@@ -206,10 +232,11 @@ def test_bus_log_timestamps_never_go_back_under_a_flood(tmp_path: Path) -> None:
                      "--out", str(tmp_path / "lockstep")]) == 0  # fmt: skip
     times = _log_times(tmp_path / "lockstep" / "bus.log")
     assert len(times) > 15_000 and all(b >= a for a, b in itertools.pairwise(times))
-    assert max(times) < 0.010, "every frame stays inside its cycle"
+    assert max(times) - min(times) < 0.010, "every frame stays inside its cycle (times: wall-clock start + sim)"
     # real time: frames received before others were logged used to carry their earlier receive time
     assert cli.main(["hil", "--timing", "realtime", "--time-scale", "0.2", "--duration", "0.03", "--fault",
-                     "flood:t=0-,per_cycle=300", "--no-plots", "--quiet", "--out", str(tmp_path / "rt")]) == 0
+                     "flood:t=0-,per_cycle=300", "--no-plots", "--quiet", "--max-missed", "100",
+                     "--out", str(tmp_path / "rt")]) == 0  # the log is under test here, not the deadlines
     times = _log_times(tmp_path / "rt" / "bus.log")
     assert all(b >= a for a, b in itertools.pairwise(times))
     hil = json.loads((tmp_path / "rt" / "hil.json").read_text())
