@@ -94,11 +94,11 @@ stage_coverage() {
   "$PY" tests/coverage/check_coverage.py --build build/ci-gcc --python build/coverage/python.json
 }
 
-# A random sample of the generated mutants of the C safety logic (tests/mutation/targets.toml) in the
-# groups whose survivors are recorded (tests/mutation/survivors.toml); a NEW survivor fails. The whole
-# set: benchmarks/bench_mutation.py. The sample changes with the seed (the date).
+# A random sample of the generated mutants of the C safety logic (tests/mutation/targets.toml); a survivor
+# not recorded in tests/mutation/survivors.toml fails. The whole set: benchmarks/bench_mutation.py. The
+# sample changes with the seed (the date).
 stage_mutation() {
-  "$PY" tests/mutation/auto_mutate.py --sample "${FRAC_MUTATION_SAMPLE:-8}" --group e2e --group rx_checks \
+  "$PY" tests/mutation/auto_mutate.py --sample "${FRAC_MUTATION_SAMPLE:-8}" \
     --seed "${FRAC_MUTATION_SEED:-$(date +%Y%m%d)}" --jobs "$JOBS" --report build/mutation/ci-sample.json
 }
 
