@@ -98,6 +98,8 @@ def _imperfections(args: argparse.Namespace) -> Any:
         kwargs["spring_scale"] = _corners_or_scalar(args.spring_scale, "--spring-scale")
     if args.damper_scale is not None:
         kwargs["damper_scale"] = _corners_or_scalar(args.damper_scale, "--damper-scale")
+    if args.sprung_mass_scale is not None:
+        kwargs["sprung_mass_scale"] = args.sprung_mass_scale
     if args.payload_kg:
         kwargs["payload_kg"] = args.payload_kg
         kwargs["payload_forward_m"] = args.payload_forward_m
@@ -128,6 +130,8 @@ def _add_plant_options(p: argparse.ArgumentParser) -> None:
     g.add_argument("--friction-n", metavar="N", help="Coulomb friction amplitude in each damper, N (default 0)")
     g.add_argument("--spring-scale", metavar="X", help="factor on each spring stiffness, e.g. 0.7 (default 1)")
     g.add_argument("--damper-scale", metavar="X", help="factor on each damper coefficient, e.g. 0.5 (default 1)")
+    g.add_argument("--sprung-mass-scale", type=float, metavar="X",
+                   help="factor on the body's mass and inertias, e.g. 0.7 (30 %% lighter) or 1.3 (default 1)")
     g.add_argument("--payload-kg", type=float, default=0.0, metavar="KG", help="extra sprung payload, kg (default 0)")
     g.add_argument(
         "--payload-forward-m", type=float, default=0.0, metavar="M", help="payload position ahead of the CG, m"

@@ -227,6 +227,7 @@ def chatter_reversals(
 # The whole run
 
 _PER_CORNER = (
+    "deflection_rms_m",
     "deflection_peak_m",
     "deflection_residual_m",
     "tyre_load_rms_ratio",
@@ -256,6 +257,7 @@ RIDE_METRIC_KEYS: tuple[str, ...] = (
     "pitch_settling_s",
     "roll_settling_s",
     *(f"{name}_{corner}" for name in _PER_CORNER for corner in CORNERS),
+    "deflection_rms_m_max",
     "deflection_peak_m_max",
     "deflection_residual_m_max",
     "gap_loss_corners",
@@ -265,7 +267,8 @@ RIDE_METRIC_KEYS: tuple[str, ...] = (
     "chatter_rms_n_per_s_max",
     "chatter_reversals_total",
 )
-"""Every key :func:`ride_metrics` returns, in its order. Names are stable: results files depend on them."""
+"""Every key :func:`ride_metrics` returns, in its order (``gap_loss_corners`` only for a transient road).
+Names are stable: results files depend on them."""
 
 HEADLINE_KEYS: tuple[str, ...] = (
     "bounce_acc_wk_rms_m_s2",
@@ -274,6 +277,7 @@ HEADLINE_KEYS: tuple[str, ...] = (
     "pitch_acc_rms_rad_s2",
     "roll_acc_rms_rad_s2",
     "bounce_settling_s",
+    "deflection_rms_m_max",
     "deflection_peak_m_max",
     "gap_loss_corners",
     "tyre_load_rms_ratio_max",
@@ -300,6 +304,7 @@ def ride_metrics(
     tail_s: float = 0.5,
     settling_band_percent: float = 2.0,
     reversal_threshold_n_per_s: float = 1.0e4,
+    transient_road: bool = True,
 ) -> dict[str, float]:
     """All figures of one run as a flat dict (keys :data:`RIDE_METRIC_KEYS`, values float).
 
@@ -315,6 +320,9 @@ def ride_metrics(
         tail_s: final window over which the residual deflection is averaged, s.
         settling_band_percent: settling band, % of the peak deviation from the final value.
         reversal_threshold_n_per_s: dF/dt magnitude a reversal must exceed to count, N/s.
+        transient_road: the road was a single event that ends level (ramp, bump). Only then is a
+            residual deflection a loss of working space, so ``gap_loss_corners`` is left out otherwise
+            (on a random road or a sine the suspension is still moving when the record ends).
     """
     if not gap_tolerance_m > 0.0:
         raise MetricsError(f"gap_tolerance_m must be > 0, got {gap_tolerance_m!r}")
@@ -337,7 +345,7 @@ def ride_metrics(
             reversal_threshold_n_per_s=reversal_threshold_n_per_s,
         )
     )
-    return {key: float(out[key]) for key in RIDE_METRIC_KEYS}
+    return {key: float(out[key]) for key in RIDE_METRIC_KEYS if transient_road or key != "gap_loss_corners"}
 
 
 _Named = dict[str, tuple[FloatArray, str]]
@@ -381,6 +389,7 @@ def _corner_metrics(
 ) -> dict[str, Any]:
     """Per-corner figures (``<name>_<corner>``) and their maxima / totals over the corners."""
     per_corner = {
+        "deflection_rms_m": np.asarray(rms(deflection)),
         "deflection_peak_m": np.asarray(peak_abs(deflection)),
         "deflection_residual_m": np.asarray(residual_deflection_m(t, deflection, tail_s=tail_s)),
         "tyre_load_rms_ratio": tyre_load_rms_ratio(tyre, static),
@@ -394,6 +403,7 @@ def _corner_metrics(
     for name in _PER_CORNER:
         for i, corner in enumerate(CORNERS):
             out[f"{name}_{corner}"] = per_corner[name][i]
+    out["deflection_rms_m_max"] = np.max(per_corner["deflection_rms_m"])
     out["deflection_peak_m_max"] = np.max(per_corner["deflection_peak_m"])
     out["deflection_residual_m_max"] = np.max(np.abs(per_corner["deflection_residual_m"]))
     out["gap_loss_corners"] = np.sum(np.abs(per_corner["deflection_residual_m"]) > gap_tolerance_m)

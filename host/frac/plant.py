@@ -96,15 +96,21 @@ class Imperfections:
       :class:`FullCarPlant`).
     - ``spring_scale`` / ``damper_scale``: per-corner factors on ``k_i`` and ``c_i``
       (0.7 = a spring 30 % softer; 0 = a damper that has lost all its oil).
+    - ``sprung_mass_scale``: factor on the body itself, mass and pitch and roll inertias alike
+      (a body of the same shape and mass distribution, e.g. 0.7 = 30 % lighter, 1.3 = 30 % heavier);
+      the centre of mass does not move. Applied before any payload.
     - ``payload_kg`` at ``payload_forward_m`` (+ forward) and ``payload_right_m`` (+ right) from
       the nominal centre of mass: a point mass. The sprung mass, the CG (hence a, b, c, d)
       and the pitch and roll inertias are recomputed (parallel-axis theorem).
+
+    The static tyre loads follow the plant's own mass and CG (:meth:`PlantParams.static_tyre_load_n`).
     """
 
     coulomb_friction_n: Corners = (0.0, 0.0, 0.0, 0.0)
     friction_regularising_speed_m_per_s: float = 0.01
     spring_scale: Corners = (1.0, 1.0, 1.0, 1.0)
     damper_scale: Corners = (1.0, 1.0, 1.0, 1.0)
+    sprung_mass_scale: float = 1.0
     payload_kg: float = 0.0
     payload_forward_m: float = 0.0
     payload_right_m: float = 0.0
@@ -114,6 +120,7 @@ class Imperfections:
         _check_scalar("friction_regularising_speed_m_per_s", self.friction_regularising_speed_m_per_s, positive=True)
         _check_corners("spring_scale", self.spring_scale, positive=True)
         _check_corners("damper_scale", self.damper_scale, positive=False)
+        _check_scalar("sprung_mass_scale", self.sprung_mass_scale, positive=True)
         _check_scalar("payload_kg", self.payload_kg, non_negative=True)
         _check_scalar("payload_forward_m", self.payload_forward_m)
         _check_scalar("payload_right_m", self.payload_right_m)
@@ -141,12 +148,13 @@ class PlantParams:
     force_limit_n: float
     coulomb_friction_n: Corners = (0.0, 0.0, 0.0, 0.0)
     friction_regularising_speed_m_per_s: float = 0.01
+    gravity_m_per_s2: float = 9.81
     imperfections: Imperfections = field(default_factory=Imperfections, compare=False)
 
     def __post_init__(self) -> None:
         for name in ("sprung_mass_kg", "pitch_inertia_kg_m2", "roll_inertia_kg_m2", "cg_to_front_axle_m",
                      "cg_to_rear_axle_m", "cg_to_left_side_m", "cg_to_right_side_m", "force_limit_n",
-                     "friction_regularising_speed_m_per_s"):  # fmt: skip
+                     "friction_regularising_speed_m_per_s", "gravity_m_per_s2"):  # fmt: skip
             _check_scalar(name, getattr(self, name), positive=True)
         for name in ("unsprung_mass_kg", "stiffness_n_per_m", "tyre_stiffness_n_per_m"):
             _check_corners(name, getattr(self, name), positive=True)
@@ -158,7 +166,8 @@ class PlantParams:
         """The car of ``calibration.vehicle`` with ``imperfections`` applied (none by default)."""
         imp = imperfections if imperfections is not None else Imperfections()
         v = calibration.vehicle
-        m_body, m_pay = v.sprung_mass_kg, imp.payload_kg
+        scale = imp.sprung_mass_scale
+        m_body, m_pay = v.sprung_mass_kg * scale, imp.payload_kg
         m_total = m_body + m_pay
         dx, dy = imp.payload_forward_m, imp.payload_right_m
         shift_x = m_pay * dx / m_total  # CG moves forward by this (m)
@@ -172,8 +181,8 @@ class PlantParams:
                 f"payload {m_pay:g} kg at ({dx:g} m forward, {dy:g} m right) moves the centre of mass "
                 "outside the wheelbase or track"
             )
-        pitch_inertia = v.pitch_inertia_kg_m2 + m_body * shift_x**2 + m_pay * (dx - shift_x) ** 2
-        roll_inertia = v.roll_inertia_kg_m2 + m_body * shift_y**2 + m_pay * (dy - shift_y) ** 2
+        pitch_inertia = scale * v.pitch_inertia_kg_m2 + m_body * shift_x**2 + m_pay * (dx - shift_x) ** 2
+        roll_inertia = scale * v.roll_inertia_kg_m2 + m_body * shift_y**2 + m_pay * (dy - shift_y) ** 2
         return cls(
             sprung_mass_kg=m_total,
             pitch_inertia_kg_m2=pitch_inertia,
@@ -189,8 +198,21 @@ class PlantParams:
             force_limit_n=calibration.actuator.force_limit_n,
             coulomb_friction_n=imp.coulomb_friction_n,
             friction_regularising_speed_m_per_s=imp.friction_regularising_speed_m_per_s,
+            gravity_m_per_s2=v.gravity_m_per_s2,
             imperfections=imp,
         )
+
+    def static_tyre_load_n(self) -> Corners:
+        """Static vertical tyre load of each corner of THIS car (N): its sprung share by the lever rule on its
+        own a, b, c, d, plus the unsprung mass, times g. With a payload or a scaled body this is the laden load,
+        which is what dynamic tyre-load ratios must be divided by."""
+        a, b = self.cg_to_front_axle_m, self.cg_to_rear_axle_m
+        c, d = self.cg_to_left_side_m, self.cg_to_right_side_m
+        front, rear, left, right = b / (a + b), a / (a + b), d / (c + d), c / (c + d)
+        m = self.sprung_mass_kg
+        share = (m * front * left, m * front * right, m * rear * left, m * rear * right)
+        g = self.gravity_m_per_s2
+        return tuple((s + mu) * g for s, mu in zip(share, self.unsprung_mass_kg, strict=True))  # type: ignore[return-value]
 
     @property
     def longitudinal_arm_m(self) -> Corners:
@@ -711,6 +733,10 @@ class FullCarPlant:
             out = PlantOutputs.empty(self.n_cars)
         record_outputs(self._state, self._road, self._command, self.params, out)
         return out
+
+    def static_tyre_load_n(self) -> np.ndarray:
+        """Static tyre loads (N, 4) N of every car as built (laden with its payload, scaled body)."""
+        return np.array([p.static_tyre_load_n() for p in self.variants])
 
     def energy_j(self) -> np.ndarray:
         """Mechanical energy (J) of each car, (N,), see :func:`mechanical_energy_j`."""

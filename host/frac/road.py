@@ -56,7 +56,11 @@ class Road(ABC):
         wheelbase_m: a + b, m.
         default_duration_s: recommended simulated time, s (event plus settling).
         options: the resolved option values the road was built with.
+        transient: True for a single event that leaves the road level again (ramp, bump, pothole):
+            only there does a residual deflection at the end mean "gap loss" (docs/metrics.md).
     """
+
+    transient: bool = False
 
     def __init__(self, name: str, speed_m_per_s: float, wheelbase_m: float, options: Mapping[str, Any]) -> None:
         self.name = name
@@ -122,6 +126,8 @@ class TrackRoad(Road):
 class RampRoad(TrackRoad):
     """The paper's "limited ramp" (figure 5): 0 up to ``height_m`` over ``rise_length_m``, then level."""
 
+    transient = True
+
     def __init__(self, speed_m_per_s: float, wheelbase_m: float, options: Mapping[str, Any]) -> None:
         super().__init__("ramp", speed_m_per_s, wheelbase_m, options)
         self.height_m = float(options["height_m"])
@@ -140,6 +146,8 @@ class RampRoad(TrackRoad):
 
 class CosineEventRoad(TrackRoad):
     """A single raised-cosine event ``z = ±h (1 − cos(2π (s − s0) / L)) / 2`` on one or both tracks."""
+
+    transient = True
 
     def __init__(
         self,

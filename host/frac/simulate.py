@@ -68,8 +68,10 @@ class SimulationResult:
     road: str
     t_s: np.ndarray
     signals: dict[str, np.ndarray]
-    static_tyre_load_n: np.ndarray  # (N, 4)
+    static_tyre_load_n: np.ndarray  # (N, 4), each car as built (laden: payload, scaled body)
     settings: dict[str, object] = field(default_factory=dict)
+    #: the road comes back to rest (ramp, bump): only then is ``gap_loss_corners`` reported
+    transient_road: bool = True
 
     @property
     def control_period_s(self) -> float:
@@ -99,6 +101,7 @@ class SimulationResult:
             static_load_n=self.static_tyre_load_n[car],
             force_n=s["force_applied_n"][:, car],
             tail_s=min(0.5, 0.25 * len(self.t_s) * self.control_period_s),
+            transient_road=self.transient_road,
         )
 
     def car(self, index: int) -> dict[str, np.ndarray]:
@@ -223,13 +226,13 @@ def simulate(
         plant.step(u, z_half)
         if progress is not None and (k + 1) % report_every == 0:
             progress((k + 1) / n_steps)
-    static = np.tile(np.array(cal.vehicle.static_tyre_load_n()), (n, 1))
     return SimulationResult(
         controller=ctrl.name if isinstance(controller, Controller) else controller,
         road=roads[0].name,
         t_s=np.arange(n_steps) * period,
         signals=recorder.signals(),
-        static_tyre_load_n=static,
+        static_tyre_load_n=plant.static_tyre_load_n(),
+        transient_road=all(r.transient for r in roads),
         settings={"duration_s": n_steps * period, "control_period_s": period, "n_cars": n},
     )
 

@@ -155,6 +155,6 @@ def test_closed_loop_metrics_within_1_percent(float_runs, road):
     for m, r in rel.items():
         assert r <= 0.01, f"{m}: frac {a[m]:.6g}, frac-fixed {b[m]:.6g} ({r:.2%})"
     for m in EXACT:
-        assert b[m] == a[m], m
+        assert b.get(m) == a.get(m), m  # gap_loss_corners: ramp only (absent on a random road, for both)
     chatter = [abs(b[k] - a[k]) / a[k] for k in a if k.startswith("chatter_rms")]
     assert max(chatter) <= 0.10

@@ -176,10 +176,26 @@ def test_ride_metrics_returns_every_stable_key_with_consistent_values(synthetic_
     assert out["bounce_settling_s"] == pytest.approx(0.5 + 0.25 * 0.98, abs=1e-6)  # ramp enters the 2 % band
     assert out["deflection_residual_m_RL"] == pytest.approx(0.004, abs=1e-6)
     assert out["gap_loss_corners"] == 1.0
+    d = r["deflection"]
+    assert out["deflection_rms_m_RL"] == pytest.approx(float(np.sqrt(np.mean(d[:, 2] ** 2))), rel=1e-12)
+    assert out["deflection_rms_m_RL"] > out["deflection_rms_m_FL"]  # the 4 mm offset counts as travel
+    assert out["deflection_rms_m_max"] == out["deflection_rms_m_RL"]
+    assert out["deflection_peak_m_FL"] == pytest.approx(float(np.max(np.abs(d[:, 0]))), rel=1e-12)
     assert out["tyre_load_rms_ratio_max"] == pytest.approx(0.1 / math.sqrt(2), rel=1e-3)
     assert out["force_peak_n_RR"] == pytest.approx(4000.0) and out["force_peak_n_max"] == pytest.approx(4000.0)
     assert out["chatter_rms_n_per_s_FL"] == pytest.approx(1000.0 * 2 * math.pi / math.sqrt(2), rel=1e-3)
     assert out["chatter_reversals_total"] == 0.0
+
+
+def test_gap_loss_is_reported_only_for_a_transient_road(synthetic_run: dict[str, np.ndarray]) -> None:
+    r = synthetic_run
+    t = r["t"]
+    args = (t, r["bounce"], 0.0 * t, 0.0 * t, r["acc"], 0.0 * t, 0.0 * t, r["deflection"], r["tyre"], r["static"],
+            r["force"])  # fmt: skip
+    random_road = ride_metrics(*args, transient_road=False)
+    assert "gap_loss_corners" not in random_road
+    assert tuple(random_road) == tuple(k for k in RIDE_METRIC_KEYS if k != "gap_loss_corners")
+    assert random_road["deflection_residual_m_RL"] == pytest.approx(0.004, abs=1e-6)  # the measurement stays
 
 
 def test_ride_metrics_rejects_wrong_shapes_with_one_line(synthetic_run: dict[str, np.ndarray]) -> None:

@@ -8,6 +8,7 @@ import pytest
 
 from frac.frf.closed_loop import measure_frequency_response
 from frac.linear_model import LinearFullCar
+from frac.plant import PlantParams
 from frac.road import make_road
 from frac.simulate import SimulationError, simulate
 
@@ -91,3 +92,28 @@ def test_bad_requests_are_one_line_errors(calibration):
         simulate(calibration, "passive", road, 0.1, record=["nope"])
     with pytest.raises(SimulationError, match="roads given"):
         simulate(calibration, "passive", [road, road], 0.1, n_cars=3)
+
+
+def test_tyre_load_ratios_divide_by_the_laden_static_load(calibration):
+    """With a payload (or a lighter body) the ratios use that car's own static load, not the unladen one."""
+    from frac.plant import Imperfections
+
+    v = calibration.vehicle
+    g, unsprung = v.gravity_m_per_s2, sum(v.unsprung_mass_kg)
+    variants = [Imperfections(), Imperfections(payload_kg=400.0, payload_forward_m=-0.5),
+                Imperfections(sprung_mass_scale=0.7)]
+    bodies = [v.sprung_mass_kg, v.sprung_mass_kg + 400.0, 0.7 * v.sprung_mass_kg]
+    still = simulate(calibration, "passive", make_road("ramp", v, height_m=0.0), 1.0, imperfections=variants)
+    assert still.static_tyre_load_n.sum(axis=1) == pytest.approx([(m + unsprung) * g for m in bodies], rel=1e-12)
+    assert still.static_tyre_load_n[1, 2] > still.static_tyre_load_n[0, 2] * 1.2  # payload behind the CG: rear
+    for car in range(3):  # a laden car at rest is in its own static equilibrium: no dynamic load
+        assert np.max(np.abs(still.signals["dynamic_tyre_force_n"][:, car])) < 1e-9
+        assert still.metrics(car)["tyre_load_rms_ratio_max"] < 1e-12
+    mild = simulate(calibration, "passive", make_road("bump", v, height_m=0.08), 3.0, imperfections=variants[1])
+    m = mild.metrics()
+    drop = -np.min(mild.signals["dynamic_tyre_force_n"][:, 0], axis=0)
+    laden = np.array(PlantParams.from_calibration(calibration, variants[1]).static_tyre_load_n())
+    assert m["tyre_unload_peak_ratio_max"] == pytest.approx(np.max(drop / laden), rel=1e-12)
+    assert m["tyre_unload_peak_ratio_max"] < 1.0
+    # measured 0.84 laden; divided by the unladen load it read 1.23, a false lift-off
+    assert np.max(drop / np.array(v.static_tyre_load_n())) > 1.0

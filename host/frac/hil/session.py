@@ -296,8 +296,9 @@ def _result(
         road=cfg.road.name,
         t_s=np.arange(k) * period,
         signals=node.signals(),
-        static_tyre_load_n=np.tile(np.array(cal.vehicle.static_tyre_load_n()), (1, 1)),
+        static_tyre_load_n=node.plant.static_tyre_load_n(),
         settings=settings,
+        transient_road=cfg.road.transient,
     )
     harness = node.counters.as_dict()
     harness["flood_frames"] = node.injector.flood_frames
