@@ -36,10 +36,11 @@ def _user_errors() -> tuple[type[BaseException], ...]:
     from frac.plant import PlantError
     from frac.report.cli import ReportError
     from frac.road import RoadError
+    from frac.robustness import RobustnessError
     from frac.simulate import SimulationError
 
     return (CliError, CalibrationError, ControllerError, RoadError, SimulationError, PlantError, MetricsError, FrfError,
-            FrontierError, ReportError)  # fmt: skip
+            FrontierError, ReportError, RobustnessError)  # fmt: skip
 
 
 # ---------------------------------------------------------------------------
@@ -131,7 +132,7 @@ def _add_plant_options(p: argparse.ArgumentParser) -> None:
     g.add_argument("--spring-scale", metavar="X", help="factor on each spring stiffness, e.g. 0.7 (default 1)")
     g.add_argument("--damper-scale", metavar="X", help="factor on each damper coefficient, e.g. 0.5 (default 1)")
     g.add_argument("--sprung-mass-scale", type=float, metavar="X",
-                   help="factor on the body's mass and inertias, e.g. 0.7 (30 %% lighter) or 1.3 (default 1)")
+                   help="factor on the body's mass and inertias, e.g. 0.7 (30 %% lighter) or 1.3; unset: 1")
     g.add_argument("--payload-kg", type=float, default=0.0, metavar="KG", help="extra sprung payload, kg (default 0)")
     g.add_argument(
         "--payload-forward-m", type=float, default=0.0, metavar="M", help="payload position ahead of the CG, m"
@@ -682,6 +683,7 @@ def build_parser() -> argparse.ArgumentParser:
     from frac.controllers import CONTROLLER_HELP
     from frac.frontier.cli import add_parser as add_frontier_parser
     from frac.report.cli import add_parser as add_report_parser
+    from frac.robustness import add_parser as add_robustness_parser
 
     controllers_help = "; ".join(f"{k}: {v}" for k, v in CONTROLLER_HELP.items())
     parser = argparse.ArgumentParser(
@@ -705,6 +707,7 @@ def build_parser() -> argparse.ArgumentParser:
     _add_busload_parser(sub)
     add_frontier_parser(sub)
     add_report_parser(sub)
+    add_robustness_parser(sub)
     return parser
 
 
