@@ -9,7 +9,8 @@ visible. This module builds those runs, pools the seeds, and writes ``robustness
 mapping and the measured figures.
 
 Batching: one :func:`frac.simulate.simulate` call per (law variant, road) runs every plant case as a
-car of one batch (and every seed of the random road), so the whole harness is 2 × 4 batched runs.
+car of one batch (and every seed of the random road), so the whole harness is 2 × 5 batched runs
+(four law variants and passive, which shows what the plant alone does and what the whole law adds).
 
 Ablation, through calibration overrides only (paper eqs. 12–15, ``frac_law.py``):
 
@@ -42,7 +43,7 @@ from frac.plant import Imperfections
 #: The issue's limit: each figure within this change against the nominal plant, %.
 LIMIT_PERCENT = 10.0
 DEFAULT_SEEDS = 3
-DEFAULT_DURATION_S = 20.0
+DEFAULT_DURATION_S = 60.0
 ISO_CLASS, ISO_SPEED_M_S = "C", 20.0
 CONTROLLER = "frac"
 
@@ -72,13 +73,17 @@ LAW_VARIANTS: dict[str, dict[str, float]] = {
     "no-robust": NO_ROBUST,
     "no-adaptive": NO_ADAPTIVE,
     "nominal-only": {**NO_ROBUST, **NO_ADAPTIVE},
+    "passive": {},
 }
 LAW_LABELS = {
     "full": "full law",
     "no-robust": "u_d off (B1 = psi = 0)",
     "no-adaptive": "adaptation off (alpha1 = rho_hat(0) = 0)",
     "nominal-only": "both off",
+    "passive": "no controller (0 N): what the plant alone does, and what the whole law contributes",
 }
+#: the controller each variant runs (``frac``, the float reference, unless named here)
+LAW_CONTROLLERS = {"passive": "passive"}
 
 #: Figures per run: key -> (label, unit). Worst corner for travel and tyre load, seeds pooled.
 FIGURES: dict[str, tuple[str, str]] = {
@@ -184,7 +189,7 @@ def run_robustness(
         results[law] = {}
         for road_key, (roads, imps, duration) in runs.items():
             label = f"{law} {road_key} x{len(roads)}"
-            res = simulate(cal, CONTROLLER, roads, duration, imperfections=imps, record_diagnostics=False,
+            res = simulate(cal, LAW_CONTROLLERS.get(law, CONTROLLER), roads, duration, imperfections=imps, record_diagnostics=False,
                            progress=progress(label) if progress else None)  # fmt: skip
             per_case = len(roads) // len(cases)
             results[law][road_key] = {
@@ -212,7 +217,8 @@ def run_robustness(
         "controller": CONTROLLER,
         "settings": {"seeds": seeds, "duration_s": duration_s, "roads": roads_doc, "limit_percent": LIMIT_PERCENT},
         "plant_cases": {c.key: {"label": c.label, "imperfections": repr(c.imperfections)} for c in cases},
-        "law_variants": {law: {"label": LAW_LABELS[law], "overrides": LAW_VARIANTS[law]} for law in laws},
+        "law_variants": {law: {"label": LAW_LABELS[law], "controller": LAW_CONTROLLERS.get(law, CONTROLLER),
+                               "overrides": LAW_VARIANTS[law]} for law in laws},  # fmt: skip
         "figures": {k: {"label": lab, "unit": unit} for k, (lab, unit) in FIGURES.items()},
         "results": results,
         "within_limit": limit_ok,
@@ -253,7 +259,8 @@ def markdown_table(doc: Mapping[str, Any]) -> str:
         out.append("")
         ablations = [law for law in results if law != "full"]
         if ablations:
-            out += ["What each part contributes: change of the ablated law vs the full law on the same plant.", "",
+            out += ["What each part contributes: change of the ablated law (or of passive: the whole law) vs the "
+                    "full law on the same plant.", "",
                     head, rule]  # fmt: skip
             for law in ablations:
                 for case_key, entry in results[law][road_key].items():
@@ -290,7 +297,7 @@ Run the FRAC law on the limited ramp and on ISO 8608 class {ISO_CLASS} at {ISO_S
 tracks, seeds pooled) for the nominal plant and each plant imperfection of issue 9 (100 N Coulomb friction in
 every damper, sprung mass +30 % and -30 %, FL damper -50 %; the controller is not told), once with the full law
 and once each with the robust term u_d, the adaptation, and both switched off through calibration overrides
-(u_d: B1 = psi = 0; adaptation: alpha1 = rho_hat(0) = 0). Reports RMS heave acceleration (unweighted and Wk),
+(u_d: B1 = psi = 0; adaptation: alpha1 = rho_hat(0) = 0), and passive (0 N) for reference. Reports RMS heave acceleration (unweighted and Wk),
 RMS travel and RMS dynamic tyre load / static load (worst corner), each with its change against the same law
 on the nominal plant, flagging changes beyond {LIMIT_PERCENT:g} %.
 

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+import re
 import subprocess
 import sys
 from pathlib import Path
@@ -107,6 +108,11 @@ def test_compare_reports_identical_runs_as_identical_and_fails_over_tolerance(tm
     assert main(["compare", str(a), str(b), "--tolerance", "0"]) == 0
     assert "max |difference| of force_applied_n over 1000 samples: 0" in capsys.readouterr().out
     assert main(["compare", str(a), str(c), "--tolerance", "0.001"]) == 1
+    table = capsys.readouterr().out
+    assert re.search(r"^deflection_rms_m_max +\S", table, re.M)  # RMS travel, worst corner, in the comparison
+    doc = json.loads((c / "metrics.json").read_text())["controllers"]["frac"]
+    assert {f"deflection_rms_m_{k}" for k in ("FL", "FR", "RL", "RR")} <= doc.keys()
+    assert "gap_loss_corners" in doc  # the ramp (default road) settles
 
 
 def test_deprecated_controller_name_runs_the_new_one_with_one_note(tmp_path: Path):

@@ -30,7 +30,7 @@ from frac.robustness import (
 )
 from frac.simulate import simulate
 
-LAWS = ("full", "nominal-only")
+LAWS = ("full", "nominal-only", "passive")
 ROADS = ("ramp", "iso8608-C")
 
 
@@ -70,6 +70,9 @@ def test_the_imperfections_move_the_figures_the_way_physics_says(doc: dict) -> N
     assert fig(iso, "mass-30", "heave_acc_rms_m_s2") > 1.1 * fig(iso, "nominal", "heave_acc_rms_m_s2")
     # a weak damper lets its wheel travel further (measured +16 % on ISO C)
     assert fig(iso, "damper-fl-50", "travel_rms_m") > 1.05 * fig(iso, "nominal", "travel_rms_m")
+    # the whole law against none: passive feels the ramp far more (the target: >= 50 % less with FRAC)
+    passive = doc["results"]["passive"]["ramp"]["nominal"]["change_vs_full_law_percent"]
+    assert passive["heave_acc_rms_m_s2"] > 50.0
 
 
 def test_changes_and_flags_are_computed_against_the_right_reference(doc: dict, tmp_path: Path) -> None:
