@@ -151,6 +151,15 @@ def _change_percent(value: float, reference: float) -> float:
     return 100.0 * (value - reference) / abs(reference) if reference != 0.0 else math.nan
 
 
+def check_request(seeds: int, duration_s: float, laws: Sequence[str]) -> None:
+    """RobustnessError unless ``seeds >= 1``, ``duration_s > 0`` and ``laws`` are known and include 'full'."""
+    if seeds < 1 or not 0.0 < duration_s < math.inf:
+        raise RobustnessError(f"need --seeds >= 1 and a --duration > 0 s, got {seeds} and {duration_s:g}")
+    unknown = [name for name in laws if name not in LAW_VARIANTS]
+    if unknown or "full" not in laws:
+        raise RobustnessError(f"laws must include 'full' and come from {', '.join(LAW_VARIANTS)}; got {list(laws)}")
+
+
 def run_robustness(
     calibration_path: Path | None = None,
     *,
@@ -166,11 +175,7 @@ def run_robustness(
     from frac.road import make_road
     from frac.simulate import simulate
 
-    if seeds < 1 or not 0.0 < duration_s < math.inf:
-        raise RobustnessError(f"need seeds >= 1 and a duration > 0 s, got {seeds} and {duration_s:g}")
-    unknown = [name for name in laws if name not in LAW_VARIANTS]
-    if unknown or "full" not in laws:
-        raise RobustnessError(f"laws must include 'full' and come from {', '.join(LAW_VARIANTS)}; got {list(laws)}")
+    check_request(seeds, duration_s, laws)
     if not cases or cases[0].key != "nominal":
         raise RobustnessError("the first plant case must be the nominal plant")
     cals = {law: calibration_with_overrides(calibration_path, LAW_VARIANTS[law]) for law in laws}  # errors first
@@ -189,7 +194,8 @@ def run_robustness(
         results[law] = {}
         for road_key, (roads, imps, duration) in runs.items():
             label = f"{law} {road_key} x{len(roads)}"
-            res = simulate(cal, LAW_CONTROLLERS.get(law, CONTROLLER), roads, duration, imperfections=imps, record_diagnostics=False,
+            controller = LAW_CONTROLLERS.get(law, CONTROLLER)
+            res = simulate(cal, controller, roads, duration, imperfections=imps, record_diagnostics=False,
                            progress=progress(label) if progress else None)  # fmt: skip
             per_case = len(roads) // len(cases)
             results[law][road_key] = {
@@ -218,7 +224,7 @@ def run_robustness(
         "settings": {"seeds": seeds, "duration_s": duration_s, "roads": roads_doc, "limit_percent": LIMIT_PERCENT},
         "plant_cases": {c.key: {"label": c.label, "imperfections": repr(c.imperfections)} for c in cases},
         "law_variants": {law: {"label": LAW_LABELS[law], "controller": LAW_CONTROLLERS.get(law, CONTROLLER),
-                               "overrides": LAW_VARIANTS[law]} for law in laws},  # fmt: skip
+                               "overrides": LAW_VARIANTS[law]} for law in laws},
         "figures": {k: {"label": lab, "unit": unit} for k, (lab, unit) in FIGURES.items()},
         "results": results,
         "within_limit": limit_ok,
@@ -293,13 +299,16 @@ def write_outputs(doc: Mapping[str, Any], out_dir: Path) -> tuple[Path, Path]:
 # command
 
 DESCRIPTION = f"""\
-Run the FRAC law on the limited ramp and on ISO 8608 class {ISO_CLASS} at {ISO_SPEED_M_S:g} m/s (coherent left/right
-tracks, seeds pooled) for the nominal plant and each plant imperfection of issue 9 (100 N Coulomb friction in
-every damper, sprung mass +30 % and -30 %, FL damper -50 %; the controller is not told), once with the full law
-and once each with the robust term u_d, the adaptation, and both switched off through calibration overrides
-(u_d: B1 = psi = 0; adaptation: alpha1 = rho_hat(0) = 0), and passive (0 N) for reference. Reports RMS heave acceleration (unweighted and Wk),
-RMS travel and RMS dynamic tyre load / static load (worst corner), each with its change against the same law
-on the nominal plant, flagging changes beyond {LIMIT_PERCENT:g} %.
+Run the FRAC law on the limited ramp and on ISO 8608 class {ISO_CLASS} at {ISO_SPEED_M_S:g} m/s (coherent
+left/right tracks, seeds pooled) for the nominal plant and each plant imperfection of issue 9: 100 N
+Coulomb friction in every damper, sprung mass +30 % and -30 %, FL damper -50 % (the controller is not
+told). Once with the full law, once each with the robust term u_d, the adaptation, and both switched
+off through calibration overrides (u_d: B1 = psi = 0; adaptation: alpha1 = rho_hat(0) = 0), and
+passive (0 N) for reference.
+
+Reports RMS heave acceleration (unweighted and Wk), RMS travel and RMS dynamic tyre load / static load
+(worst corner), each with its change against the same law on the nominal plant, flagging changes
+beyond {LIMIT_PERCENT:g} %, and each ablation's change against the full law on the same plant.
 
 Output folder: robustness.json and robustness.md (the table, also printed). See docs/robustness.md.
 """
@@ -335,6 +344,7 @@ def run(args: argparse.Namespace) -> int:
     from frac.simulate import stderr_progress
 
     laws = [name.strip() for name in args.laws.split(",") if name.strip()]
+    check_request(args.seeds, args.duration, laws)
     try:  # a folder that cannot be written is found before minutes of runs, not after
         args.out.mkdir(parents=True, exist_ok=True)
     except OSError as exc:
