@@ -23,11 +23,9 @@ Ablation, through calibration overrides only (paper eqs. 12–15, ``frac_law.py`
 from __future__ import annotations
 
 import argparse
-import json
 import math
 import sys
 import time
-import tomllib
 from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass
 from pathlib import Path
@@ -36,7 +34,7 @@ from typing import Any
 import numpy as np
 
 from frac import __version__
-from frac.calibration import DEFAULT_CALIBRATION_PATH, Calibration, CalibrationError, parse_calibration
+from frac.calibration import DEFAULT_CALIBRATION_PATH, Calibration, load_calibration
 from frac.corners import CORNERS
 from frac.plant import Imperfections
 
@@ -103,30 +101,9 @@ class RobustnessError(ValueError):
 
 
 def calibration_with_overrides(path: Path | None, overrides: Mapping[str, float]) -> Calibration:
-    """The calibration file at ``path`` (default: the packaged one) with dotted keys replaced.
-
-    Every key must already exist in the file (a renamed key is an error, never a silent no-op).
-    """
-    p = path if path is not None else DEFAULT_CALIBRATION_PATH
-    try:
-        data = tomllib.loads(p.read_text(encoding="utf-8"))
-    except OSError as exc:
-        raise CalibrationError(f"cannot read calibration file {p}: {exc.strerror}") from None
-    except tomllib.TOMLDecodeError as exc:
-        raise CalibrationError(f"{p}: not valid TOML: {exc}") from None
-    for dotted, value in overrides.items():
-        *tables, key = dotted.split(".")
-        node: Any = data
-        for t in tables:
-            node = node.get(t) if isinstance(node, dict) else None
-        if not isinstance(node, dict) or key not in node:
-            raise CalibrationError(f"{p}: override '{dotted}' names no key of the calibration")
-        node[key] = value
-    suffix = "" if not overrides else " with " + ", ".join(f"{k}={v:g}" for k, v in overrides.items())
-    try:
-        return parse_calibration(data, source=f"{p}{suffix}")
-    except CalibrationError as exc:
-        raise CalibrationError(f"{p}{suffix}: {exc}") from None
+    """The calibration file at ``path`` (default: the packaged one) with dotted keys replaced
+    (:func:`frac.calibration.load_calibration`: a key that does not exist is an error, never a no-op)."""
+    return load_calibration(path, overrides)
 
 
 # ---------------------------------------------------------------------------
@@ -151,13 +128,58 @@ def _change_percent(value: float, reference: float) -> float:
     return 100.0 * (value - reference) / abs(reference) if reference != 0.0 else math.nan
 
 
-def check_request(seeds: int, duration_s: float, laws: Sequence[str]) -> None:
-    """RobustnessError unless ``seeds >= 1``, ``duration_s > 0`` and ``laws`` are known and include 'full'."""
-    if seeds < 1 or not 0.0 < duration_s < math.inf:
-        raise RobustnessError(f"need --seeds >= 1 and a --duration > 0 s, got {seeds} and {duration_s:g}")
+#: seeds accepted (the resource estimate bounds the run anyway; this keeps a typo from being an hour)
+MAX_SEEDS = 64
+#: what the figures need recorded (docs/metrics.md); the rest of the signals are not kept
+RECORDED = ("bounce_m", "pitch_rad", "roll_rad", "bounce_acc_m_s2", "pitch_acc_rad_s2", "roll_acc_rad_s2",
+            "deflection_m", "dynamic_tyre_force_n", "force_applied_n")  # fmt: skip
+
+
+def check_request(seeds: int, duration_s: float, laws: Sequence[str]) -> list[str]:
+    """The law variants in run order ('full' first); RobustnessError (one line) for a request that cannot run."""
+    if not 1 <= seeds <= MAX_SEEDS or not 0.0 < duration_s < math.inf:
+        raise RobustnessError(
+            f"need 1 <= --seeds <= {MAX_SEEDS} and a --duration > 0 s, got {seeds} and {duration_s:g}"
+        )
     unknown = [name for name in laws if name not in LAW_VARIANTS]
     if unknown or "full" not in laws:
         raise RobustnessError(f"laws must include 'full' and come from {', '.join(LAW_VARIANTS)}; got {list(laws)}")
+    return ["full", *dict.fromkeys(name for name in laws if name != "full")]
+
+
+@dataclass(frozen=True)
+class _Batch:
+    """One batched simulation: a road per car, the plant of each car, the duration."""
+
+    roads: list[Any]
+    imperfections: list[Imperfections]
+    duration_s: float
+
+
+def _batches(cal: Calibration, seeds: int, duration_s: float, cases: Sequence[PlantCase]) -> dict[str, _Batch]:
+    from frac.road import make_road
+
+    ramp = make_road("ramp", cal.vehicle)
+    iso = [make_road("iso8608", cal.vehicle, road_class=ISO_CLASS, speed_m_per_s=ISO_SPEED_M_S, seed=s)
+           for s in range(seeds)]  # fmt: skip
+    return {
+        "ramp": _Batch([ramp] * len(cases), [c.imperfections for c in cases], ramp.default_duration_s),
+        f"iso8608-{ISO_CLASS}": _Batch(iso * len(cases), [c.imperfections for c in cases for _ in iso], duration_s),
+    }
+
+
+def estimate(cal: Calibration, seeds: int, duration_s: float, n_laws: int, cases: Sequence[PlantCase] = PLANT_CASES
+             ) -> Any:  # fmt: skip
+    """What the harness needs (:mod:`frac.resources`): the runs one after the other, one recording alive at a time."""
+    from frac.resources import Estimate
+    from frac.simulate import estimate_simulation
+
+    each = [estimate_simulation(cal, b.duration_s, len(b.roads), len(b.roads), RECORDED, False)
+            for b in _batches(cal, seeds, duration_s, cases).values()]  # fmt: skip
+    big = max(each, key=lambda e: e.ram_bytes)
+    return Estimate(f"{n_laws} x {len(each)} batched simulations ({big.n_cars} cars at most)", big.n_steps,
+                    big.n_cars, big.recorded_bytes, big.road_bytes, big.other_bytes,
+                    n_laws * sum(e.seconds for e in each))  # fmt: skip
 
 
 def run_robustness(
@@ -165,43 +187,56 @@ def run_robustness(
     *,
     seeds: int = DEFAULT_SEEDS,
     duration_s: float = DEFAULT_DURATION_S,
-    ramp_duration_s: float | None = None,
     laws: Sequence[str] = tuple(LAW_VARIANTS),
     cases: Sequence[PlantCase] = PLANT_CASES,
     progress: Callable[[str], Callable[[float], None] | None] | None = None,
+    checkpoint: Callable[[dict[str, Any]], object] | None = None,
+    limits: Any = None,
 ) -> dict[str, Any]:
     """Every (law variant, road, plant case): figures, % change against the same law on the nominal plant
-    and, for an ablated law, % change against the full law on the same plant. Returns the JSON document."""
-    from frac.road import make_road
+    and, for an ablated law, % change against the full law on the same plant. Returns the JSON document;
+    ``checkpoint(doc)`` gets it after each law variant (``"complete": false`` until the last)."""
     from frac.simulate import simulate
 
-    check_request(seeds, duration_s, laws)
+    order = check_request(seeds, duration_s, laws)
     if not cases or cases[0].key != "nominal":
         raise RobustnessError("the first plant case must be the nominal plant")
-    cals = {law: calibration_with_overrides(calibration_path, LAW_VARIANTS[law]) for law in laws}  # errors first
+    cals = {law: calibration_with_overrides(calibration_path, LAW_VARIANTS[law]) for law in order}  # errors first
     results: dict[str, dict[str, dict[str, dict[str, Any]]]] = {}
-    roads_doc: dict[str, str] = {}
-    for law, cal in cals.items():
-        ramp = make_road("ramp", cal.vehicle)
-        iso = [make_road("iso8608", cal.vehicle, road_class=ISO_CLASS, speed_m_per_s=ISO_SPEED_M_S, seed=s)
-               for s in range(seeds)]  # fmt: skip
-        runs = {
-            "ramp": ([ramp] * len(cases), [c.imperfections for c in cases], ramp_duration_s or ramp.default_duration_s),
-            f"iso8608-{ISO_CLASS}": (
-                iso * len(cases), [c.imperfections for c in cases for _ in iso], duration_s),
-        }  # fmt: skip
-        roads_doc = {"ramp": ramp.describe(), f"iso8608-{ISO_CLASS}": f"{iso[0].describe()}, seeds 0..{seeds - 1}"}
+    settings: dict[str, Any] = {"seeds": seeds, "duration_s": duration_s, "limit_percent": LIMIT_PERCENT}
+    doc: dict[str, Any] = {}
+    for n, (law, cal) in enumerate(cals.items(), start=1):
+        batches = _batches(cal, seeds, duration_s, cases)
+        settings["roads"] = {"ramp": batches["ramp"].roads[0].describe(),
+                             f"iso8608-{ISO_CLASS}": f"{batches[f'iso8608-{ISO_CLASS}'].roads[0].describe()}, seeds "
+                                                     f"0..{seeds - 1}"}  # fmt: skip
         results[law] = {}
-        for road_key, (roads, imps, duration) in runs.items():
-            label = f"{law} {road_key} x{len(roads)}"
-            controller = LAW_CONTROLLERS.get(law, CONTROLLER)
-            res = simulate(cal, controller, roads, duration, imperfections=imps, record_diagnostics=False,
-                           progress=progress(label) if progress else None)  # fmt: skip
-            per_case = len(roads) // len(cases)
+        for road_key, b in batches.items():
+            label = f"{law} {road_key} x{len(b.roads)}"
+            res = simulate(cal, LAW_CONTROLLERS.get(law, CONTROLLER), b.roads, b.duration_s,
+                           imperfections=b.imperfections, record=RECORDED, record_diagnostics=False,
+                           progress=progress(label) if progress else None, limits=limits)  # fmt: skip
+            per_case = len(b.roads) // len(cases)
             results[law][road_key] = {
                 case.key: {"figures": _figures([res.metrics(i * per_case + j) for j in range(per_case)])}
                 for i, case in enumerate(cases)
             }
+            del res
+        doc = _document(calibration_path, settings, cases, results, complete=n == len(cals))
+        if checkpoint is not None:
+            checkpoint(doc)
+    return doc
+
+
+def _document(
+    calibration_path: Path | None,
+    settings: Mapping[str, Any],
+    cases: Sequence[PlantCase],
+    results: dict[str, dict[str, dict[str, dict[str, Any]]]],
+    *,
+    complete: bool,
+) -> dict[str, Any]:
+    """The JSON document of the laws run so far: changes against the nominal plant and against the full law."""
     limit_ok: dict[str, bool] = {}
     for law, by_road in results.items():
         worst = 0.0
@@ -219,12 +254,13 @@ def run_robustness(
     return {
         "generator": "frac robustness",
         "frac_version": __version__,
+        "complete": complete,
         "calibration": str(calibration_path or DEFAULT_CALIBRATION_PATH),
         "controller": CONTROLLER,
-        "settings": {"seeds": seeds, "duration_s": duration_s, "roads": roads_doc, "limit_percent": LIMIT_PERCENT},
+        "settings": dict(settings),
         "plant_cases": {c.key: {"label": c.label, "imperfections": repr(c.imperfections)} for c in cases},
         "law_variants": {law: {"label": LAW_LABELS[law], "controller": LAW_CONTROLLERS.get(law, CONTROLLER),
-                               "overrides": LAW_VARIANTS[law]} for law in laws},
+                               "overrides": LAW_VARIANTS[law]} for law in results},
         "figures": {k: {"label": lab, "unit": unit} for k, (lab, unit) in FIGURES.items()},
         "results": results,
         "within_limit": limit_ok,
@@ -278,20 +314,13 @@ def markdown_table(doc: Mapping[str, Any]) -> str:
     return "\n".join(out) + "\n"
 
 
-def _clean(x: Any) -> Any:
-    if isinstance(x, float) and not math.isfinite(x):
-        return None
-    if isinstance(x, dict):
-        return {k: _clean(v) for k, v in x.items()}
-    return x
-
-
 def write_outputs(doc: Mapping[str, Any], out_dir: Path) -> tuple[Path, Path]:
-    """``robustness.json`` and ``robustness.md`` in ``out_dir``."""
-    out_dir.mkdir(parents=True, exist_ok=True)
-    j, md = out_dir / "robustness.json", out_dir / "robustness.md"
-    j.write_text(json.dumps(_clean(dict(doc)), indent=1) + "\n", encoding="utf-8")
-    md.write_text(f"# frac robustness ({doc['calibration']})\n\n" + markdown_table(doc), encoding="utf-8")
+    """``robustness.json`` and ``robustness.md`` in ``out_dir``, each written atomically (docs/results.md)."""
+    from frac.results_dir import json_clean, write_json_atomic, write_text_atomic
+
+    j = write_json_atomic(out_dir / "robustness.json", json_clean(dict(doc)), indent=1)
+    title = f"# frac robustness ({doc['calibration']})" + ("" if doc.get("complete") else " — incomplete")
+    md = write_text_atomic(out_dir / "robustness.md", f"{title}\n\n" + markdown_table(doc))
     return j, md
 
 
@@ -316,48 +345,54 @@ Output folder: robustness.json and robustness.md (the table, also printed). See 
 
 def add_parser(subparsers: Any) -> argparse.ArgumentParser:
     """Add ``robustness`` to the ``frac`` sub-commands."""
+    from frac.cli import add_results_options
+
     p = subparsers.add_parser(
         "robustness",
         help="the law on imperfect plants (friction, ±30 %% mass, weak damper), with/without robust and adaptive terms",
         description=DESCRIPTION,
-        epilog="example:\n  frac robustness --seeds 3 --duration 20 --out results/robustness\n\n"
-               "The defaults take a few minutes on two cores (progress on stderr).",
+        epilog="examples:\n  frac robustness                                   3 seeds x 60 s, every law variant\n"
+               "  frac robustness --seeds 1 --duration 10 --laws full,nominal-only --out results/rob-quick\n\n"
+               "The defaults take about 2.5 minutes on two cores (progress on stderr).",
         formatter_class=argparse.RawDescriptionHelpFormatter,
     )  # fmt: skip
     p.add_argument("--calibration", type=Path, default=None, metavar="FILE",
                    help="calibration TOML (default: the packaged default.toml)")  # fmt: skip
     p.add_argument("--seeds", type=int, default=DEFAULT_SEEDS, metavar="N",
-                   help="ISO 8608 road seeds 0..N-1, pooled (default: %(default)s)")  # fmt: skip
+                   help=f"ISO 8608 road seeds 0..N-1, pooled, at most {MAX_SEEDS} (default: %(default)s)")  # fmt: skip
     p.add_argument("--duration", type=float, default=DEFAULT_DURATION_S, metavar="S",
-                   help="simulated time per ISO 8608 seed, s (default: %(default)g); the ramp runs its own length")
+                   help="simulated time per ISO 8608 seed, s (default: %(default)g); the ramp runs its own "
+                        "length")  # fmt: skip
     p.add_argument("--laws", default=",".join(LAW_VARIANTS), metavar="LIST",
-                   help="law variants, comma-separated, 'full' required (default: %(default)s)")
+                   help="law variants, comma-separated, 'full' required (default: %(default)s)")  # fmt: skip
     p.add_argument("--out", type=Path, default=Path("results/robustness"), metavar="DIR",
-                   help="output folder (default: %(default)s)")
+                   help="output folder (default: %(default)s)")  # fmt: skip
     p.add_argument("--quiet", action="store_true", help="no progress lines")
+    add_results_options(p)
     p.set_defaults(func=run)
     return p
 
 
 def run(args: argparse.Namespace) -> int:
-    """The ``frac robustness`` command."""
+    """The ``frac robustness`` command: every check and the resource estimate, then the runs in a claimed folder."""
+    from frac.cli import limits_of, results_dir
+    from frac.resources import plan
     from frac.simulate import stderr_progress
 
-    laws = [name.strip() for name in args.laws.split(",") if name.strip()]
-    check_request(args.seeds, args.duration, laws)
-    try:  # a folder that cannot be written is found before minutes of runs, not after
-        args.out.mkdir(parents=True, exist_ok=True)
-    except OSError as exc:
-        raise RobustnessError(f"cannot create output folder {args.out}: {exc.strerror}") from None
+    laws = check_request(args.seeds, args.duration, [n.strip() for n in args.laws.split(",") if n.strip()])
+    cal = calibration_with_overrides(args.calibration, {})
+    for law in laws:  # every variant's calibration must validate before the folder is touched
+        calibration_with_overrides(args.calibration, LAW_VARIANTS[law])
+    limits = limits_of(args)
+    plan(estimate(cal, args.seeds, args.duration, len(laws)), limits)
     started = time.perf_counter()
-    doc = run_robustness(
-        args.calibration, seeds=args.seeds, duration_s=args.duration, laws=laws,
-        progress=None if args.quiet else stderr_progress,
-    )  # fmt: skip
-    try:
-        j, md = write_outputs(doc, args.out)
-    except OSError as exc:
-        raise RobustnessError(f"cannot write to {args.out}: {exc.strerror}") from None
-    print(markdown_table(doc))
-    print(f"wrote {j} and {md} ({time.perf_counter() - started:.0f} s)", file=sys.stderr)
+    with results_dir(args, "robustness", [args.calibration or DEFAULT_CALIBRATION_PATH]) as rd:
+        doc = run_robustness(
+            args.calibration, seeds=args.seeds, duration_s=args.duration, laws=laws,
+            progress=None if args.quiet else stderr_progress, checkpoint=lambda d: write_outputs(d, rd.path),
+            limits=limits,
+        )  # fmt: skip
+        print(markdown_table(doc))
+        print(f"wrote {rd.path / 'robustness.json'} and robustness.md ({time.perf_counter() - started:.0f} s)",
+              file=sys.stderr)  # fmt: skip
     return 0

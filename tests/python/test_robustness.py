@@ -6,6 +6,7 @@ and the signs of the effects, not the figures of docs/robustness.md.
 
 from __future__ import annotations
 
+import json
 import math
 import re
 from pathlib import Path
@@ -30,16 +31,23 @@ from frac.robustness import (
 )
 from frac.simulate import simulate
 
-LAWS = ("full", "nominal-only", "passive")
+LAWS = ("full", "passive", "nominal-only")  # the order run_robustness gives: full first, then as asked
 ROADS = ("ramp", "iso8608-C")
+
+
+CHECKPOINTS: list[dict] = []
 
 
 @pytest.fixture(scope="module")
 def doc() -> dict:
-    return run_robustness(seeds=1, duration_s=2.0, laws=LAWS)
+    return run_robustness(seeds=1, duration_s=2.0, laws=("passive", "nominal-only", "full"),
+                          checkpoint=lambda d: CHECKPOINTS.append(json.loads(json.dumps(d))))  # fmt: skip
 
 
 def test_every_law_road_and_plant_case_is_reported_with_finite_figures(doc: dict) -> None:
+    # 'full' runs first whatever the order asked (the ablations are compared with it); one checkpoint per law
+    assert [list(c["results"]) for c in CHECKPOINTS] == [["full"], ["full", "passive"], list(LAWS)]
+    assert [c["complete"] for c in CHECKPOINTS] == [False, False, True] and doc["complete"] is True
     assert doc["plant_cases"].keys() == {c.key for c in PLANT_CASES}
     assert {"nominal", "friction-100n", "mass+30", "mass-30", "damper-fl-50"} <= doc["plant_cases"].keys()
     assert tuple(doc["results"]) == LAWS
@@ -117,9 +125,26 @@ def test_an_override_of_a_missing_key_is_an_error_not_a_no_op() -> None:
         calibration_with_overrides(None, {"frac.B2": 0.0})
 
 
-def test_cli_rejects_bad_options_in_one_line_before_running(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
-    assert main(["robustness", "--laws", "no-robust", "--out", str(tmp_path / "r")]) == 2
-    assert main(["robustness", "--seeds", "0", "--out", str(tmp_path / "r")]) == 2
+def test_cli_rejects_bad_options_in_one_line_before_touching_the_folder(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    out = ["--out", str(tmp_path / "r")]
+    assert main(["robustness", "--laws", "no-robust", *out]) == 2
+    assert main(["robustness", "--seeds", "0", *out]) == 2
+    assert main(["robustness", "--duration", "1e9", "--max-hours", "1", *out]) == 2  # the resource estimate
     err = capsys.readouterr().err.strip().splitlines()
-    assert len(err) == 2 and all(line.startswith("frac: error: ") for line in err)
-    assert not list((tmp_path / "r").glob("robustness.*"))
+    assert len(err) == 3 and all(line.startswith("frac: error: ") for line in err), err
+    assert "limit" in err[2]
+    assert not (tmp_path / "r").exists()
+
+
+def test_cli_run_writes_a_complete_results_folder(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    out = tmp_path / "r"
+    argv = ["robustness", "--seeds", "1", "--duration", "0.5", "--laws", "full", "--quiet", "--out", str(out)]
+    assert main(argv) == 0
+    assert "| full | mass-30 |" in capsys.readouterr().out
+    run = json.loads((out / "run.json").read_text())
+    assert run["status"] == "complete" and run["command"] == "robustness"
+    assert {f["name"] for f in run["files"]} == {"robustness.json", "robustness.md"}
+    assert json.loads((out / "robustness.json").read_text())["complete"] is True
+    assert main(["robustness", "--laws", "full", "--out", str(out)]) == 2  # one folder, one run
