@@ -362,6 +362,25 @@ def test_payload_moves_centre_of_mass_and_adds_point_inertia(calibration: Calibr
     assert 1000.0 * (-shift_x) + 300.0 * (0.5 - shift_x) == pytest.approx(0.0, abs=1e-12)
 
 
+def test_sprung_mass_scale_scales_body_mass_and_inertias_and_keeps_the_cg(calibration: Calibration) -> None:
+    """A body 30 % lighter (robustness case of issue 9): same shape, so M, Iθ, Iα all x 0.7; a, b, c, d unchanged."""
+    nominal = PlantParams.from_calibration(calibration)
+    for scale in (0.7, 1.3):
+        p = PlantParams.from_calibration(calibration, Imperfections(sprung_mass_scale=scale))
+        assert p.sprung_mass_kg == pytest.approx(scale * nominal.sprung_mass_kg, rel=1e-12)
+        assert p.pitch_inertia_kg_m2 == pytest.approx(scale * nominal.pitch_inertia_kg_m2, rel=1e-12)
+        assert p.roll_inertia_kg_m2 == pytest.approx(scale * nominal.roll_inertia_kg_m2, rel=1e-12)
+        assert (p.cg_to_front_axle_m, p.cg_to_rear_axle_m, p.cg_to_left_side_m, p.cg_to_right_side_m) == (
+            nominal.cg_to_front_axle_m, nominal.cg_to_rear_axle_m, nominal.cg_to_left_side_m,
+            nominal.cg_to_right_side_m)  # fmt: skip
+        # its static loads: the sprung share scales, the unsprung mass does not
+        g, mu = calibration.vehicle.gravity_m_per_s2, np.array(calibration.vehicle.unsprung_mass_kg)
+        sprung = np.array(nominal.static_tyre_load_n()) - mu * g
+        assert np.allclose(p.static_tyre_load_n(), scale * sprung + mu * g, rtol=1e-12)
+    with pytest.raises(PlantError, match="sprung_mass_scale must be > 0"):
+        Imperfections(sprung_mass_scale=0.0)
+
+
 def test_friction_spring_and_damper_factors_enter_the_suspension_force(calibration: Calibration) -> None:
     imp = Imperfections(coulomb_friction_n=(200.0, 0.0, 0.0, 0.0), friction_regularising_speed_m_per_s=0.01,
                         spring_scale=(1.0, 0.5, 1.0, 1.0), damper_scale=(1.0, 1.0, 0.0, 1.0))  # fmt: skip
