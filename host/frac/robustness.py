@@ -55,11 +55,16 @@ class PlantCase:
     imperfections: Imperfections
 
 
+def body_scaled(scale: float) -> Imperfections:
+    """A body of the same shape and mass distribution, ``scale`` times as heavy: mass and both inertias."""
+    return Imperfections(sprung_mass_scale=scale, pitch_inertia_scale=scale, roll_inertia_scale=scale)
+
+
 PLANT_CASES: tuple[PlantCase, ...] = (
     PlantCase("nominal", "nominal plant", Imperfections()),
     PlantCase("friction-100n", "100 N Coulomb friction, every damper", Imperfections(coulomb_friction_n=(100.0,) * 4)),
-    PlantCase("mass+30", "sprung mass +30 %", Imperfections(sprung_mass_scale=1.3)),
-    PlantCase("mass-30", "sprung mass -30 %", Imperfections(sprung_mass_scale=0.7)),
+    PlantCase("mass+30", "sprung mass +30 % (and its inertias)", body_scaled(1.3)),
+    PlantCase("mass-30", "sprung mass -30 % (and its inertias)", body_scaled(0.7)),
     PlantCase("damper-fl-50", "FL damper -50 %", Imperfections(damper_scale=(0.5, 1.0, 1.0, 1.0))),
 )
 
