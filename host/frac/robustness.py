@@ -358,7 +358,7 @@ def add_parser(subparsers: Any) -> argparse.ArgumentParser:
         description=DESCRIPTION,
         epilog="examples:\n  frac robustness                                   3 seeds x 60 s, every law variant\n"
                "  frac robustness --seeds 1 --duration 10 --laws full,nominal-only --out results/rob-quick\n\n"
-               "The defaults take about 2.5 minutes on two cores (progress on stderr).",
+               "The defaults take about 70 s on two cores (compiled loop; progress on stderr).",
         formatter_class=argparse.RawDescriptionHelpFormatter,
     )  # fmt: skip
     p.add_argument("--calibration", type=Path, default=None, metavar="FILE",
