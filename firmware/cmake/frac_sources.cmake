@@ -29,6 +29,8 @@ set(FRAC_CORE_SOURCES
     ${FRAC_SOURCE_ROOT}/firmware/src/frac_secoc.c
     ${FRAC_SOURCE_ROOT}/firmware/src/frac_xcp.c      # XCP slave protocol layer (docs/xcp.md)
     ${FRAC_SOURCE_ROOT}/firmware/src/frac_xcp_can.c  # XCP on CAN FD framing
+    ${FRAC_SOURCE_ROOT}/firmware/src/frac_ecu_xcp.c  # the ECU's XCP binding: map, pages, seed & key (docs/xcp.md 11)
+    ${FRAC_SOURCE_ROOT}/firmware/generated/frac_xcp_map.c # generated XCP address map (host/frac/xcp/layout.py)
 )
 
 # The host shared-library port of frac_sil (Python SIL/HIL binding). Portable C too, but no ECU
@@ -36,6 +38,7 @@ set(FRAC_CORE_SOURCES
 set(FRAC_SIL_SOURCES
     ${FRAC_SOURCE_ROOT}/firmware/ports/sil/frac_sil_law.c  # law batches + ABI export (host/frac/sil/law.py)
     ${FRAC_SOURCE_ROOT}/firmware/ports/sil/frac_sil_ecu.c  # the in-process ECU (host/frac/sil/ecu.py)
+    ${FRAC_SOURCE_ROOT}/firmware/ports/sil/frac_sil_xcp.c  # its XCP slave (host/frac/sil/xcp.py)
 )
 
 # The public DEVELOPMENT key of the SecOC authenticator (docs/security.md): test and bench images only.

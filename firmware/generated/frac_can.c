@@ -742,3 +742,65 @@ bool frac_can_ecu_rho_hat_d_rho_hat_drr_is_in_range(uint16_t value)
     return (value <= 8000u);
 }
 
+int frac_can_xcp_request_unpack(
+    struct frac_can_xcp_request_t *dst_p,
+    const uint8_t *src_p,
+    size_t size)
+{
+    if (size < 64u) {
+        return (-EINVAL);
+    }
+
+    dst_p->xcp_command = unpack_right_shift_u8(src_p[0], 0u, 0xffu);
+
+    return (0);
+}
+
+int frac_can_xcp_request_init(struct frac_can_xcp_request_t *msg_p)
+{
+    if (msg_p == NULL) return -1;
+
+    memset(msg_p, 0, sizeof(struct frac_can_xcp_request_t));
+
+    return 0;
+}
+
+bool frac_can_xcp_request_xcp_command_is_in_range(uint8_t value)
+{
+    (void)value;
+
+    return (true);
+}
+
+int frac_can_xcp_response_pack(
+    uint8_t *dst_p,
+    const struct frac_can_xcp_response_t *src_p,
+    size_t size)
+{
+    if (size < 64u) {
+        return (-EINVAL);
+    }
+
+    memset(&dst_p[0], 0, 64);
+
+    dst_p[0] |= pack_left_shift_u8(src_p->xcp_pid, 0u, 0xffu);
+
+    return (64);
+}
+
+int frac_can_xcp_response_init(struct frac_can_xcp_response_t *msg_p)
+{
+    if (msg_p == NULL) return -1;
+
+    memset(msg_p, 0, sizeof(struct frac_can_xcp_response_t));
+
+    return 0;
+}
+
+bool frac_can_xcp_response_xcp_pid_is_in_range(uint8_t value)
+{
+    (void)value;
+
+    return (true);
+}
+

@@ -55,6 +55,8 @@ extern "C" {
 #define FRAC_CAN_ECU_STATUS_FRAME_ID (0x300u)
 #define FRAC_CAN_ECU_RHO_HAT_FRAME_ID (0x301u)
 #define FRAC_CAN_ECU_RHO_HAT_D_FRAME_ID (0x302u)
+#define FRAC_CAN_XCP_REQUEST_FRAME_ID (0x6f0u)
+#define FRAC_CAN_XCP_RESPONSE_FRAME_ID (0x6f1u)
 
 /* Frame lengths in bytes. */
 #define FRAC_CAN_ACTUATOR_CMD_LENGTH (8u)
@@ -66,6 +68,8 @@ extern "C" {
 #define FRAC_CAN_ECU_STATUS_LENGTH (8u)
 #define FRAC_CAN_ECU_RHO_HAT_LENGTH (8u)
 #define FRAC_CAN_ECU_RHO_HAT_D_LENGTH (8u)
+#define FRAC_CAN_XCP_REQUEST_LENGTH (64u)
+#define FRAC_CAN_XCP_RESPONSE_LENGTH (64u)
 
 /* Extended or standard frame types. */
 #define FRAC_CAN_ACTUATOR_CMD_IS_EXTENDED (0)
@@ -77,6 +81,8 @@ extern "C" {
 #define FRAC_CAN_ECU_STATUS_IS_EXTENDED (0)
 #define FRAC_CAN_ECU_RHO_HAT_IS_EXTENDED (0)
 #define FRAC_CAN_ECU_RHO_HAT_D_IS_EXTENDED (0)
+#define FRAC_CAN_XCP_REQUEST_IS_EXTENDED (0)
+#define FRAC_CAN_XCP_RESPONSE_IS_EXTENDED (0)
 
 /* Frame cycle times in milliseconds. */
 #define FRAC_CAN_ACTUATOR_CMD_CYCLE_TIME_MS (1u)
@@ -123,6 +129,8 @@ extern "C" {
 #define FRAC_CAN_ECU_STATUS_NAME "EcuStatus"
 #define FRAC_CAN_ECU_RHO_HAT_NAME "EcuRhoHat"
 #define FRAC_CAN_ECU_RHO_HAT_D_NAME "EcuRhoHatD"
+#define FRAC_CAN_XCP_REQUEST_NAME "XcpRequest"
+#define FRAC_CAN_XCP_RESPONSE_NAME "XcpResponse"
 
 /* Signal Names. */
 #define FRAC_CAN_ACTUATOR_CMD_CRC_NAME "Crc"
@@ -183,6 +191,8 @@ extern "C" {
 #define FRAC_CAN_ECU_RHO_HAT_D_RHO_HAT_DFR_NAME "RhoHatDFR"
 #define FRAC_CAN_ECU_RHO_HAT_D_RHO_HAT_DRL_NAME "RhoHatDRL"
 #define FRAC_CAN_ECU_RHO_HAT_D_RHO_HAT_DRR_NAME "RhoHatDRR"
+#define FRAC_CAN_XCP_REQUEST_XCP_COMMAND_NAME "XcpCommand"
+#define FRAC_CAN_XCP_RESPONSE_XCP_PID_NAME "XcpPid"
 
 /**
  * Signals in message ActuatorCmd.
@@ -785,6 +795,42 @@ struct frac_can_ecu_rho_hat_d_t {
      * Offset: 0
      */
     uint16_t rho_hat_drr;
+};
+
+/**
+ * Signals in message XcpRequest.
+ *
+ * XCP on CAN FD, master (calibration tool) -> ECU: one XCP command packet (CTO) per frame, byte 0 = command code, padded to the next CAN FD length (docs/xcp.md). No Crc/Counter: XCP has its own protocol checks and the slave its own rejection rules.
+ *
+ * All signal values are as on the CAN bus.
+ */
+struct frac_can_xcp_request_t {
+    /**
+     * XCP command code (0xFF CONNECT ... 0xD3 ALLOC_ODT_ENTRY); bytes 1..63 are the command's parameters.
+     *
+     * Range: 0..255 (0..255 -)
+     * Scale: 1
+     * Offset: 0
+     */
+    uint8_t xcp_command;
+};
+
+/**
+ * Signals in message XcpResponse.
+ *
+ * XCP on CAN FD, ECU -> master: responses, errors and DAQ packets (DTOs, byte 0 = PID, then the 4-byte timestamp and the sampled bytes), sent only while a master is connected. GenMsgDelayTime 1: the budgeted DAQ load is one 64-byte DTO per control step.
+ *
+ * All signal values are as on the CAN bus.
+ */
+struct frac_can_xcp_response_t {
+    /**
+     * XCP packet identifier: 0xFF response, 0xFE error, 0xFD event, 0x00..0xFB DTO of that absolute ODT number.
+     *
+     * Range: 0..255 (0..255 -)
+     * Scale: 1
+     * Offset: 0
+     */
+    uint8_t xcp_pid;
 };
 
 /**
@@ -1515,6 +1561,70 @@ bool frac_can_ecu_rho_hat_d_rho_hat_drl_is_in_range(uint16_t value);
  * @return true if in range, false otherwise.
  */
 bool frac_can_ecu_rho_hat_d_rho_hat_drr_is_in_range(uint16_t value);
+
+/**
+ * Unpack message XcpRequest.
+ *
+ * @param[out] dst_p Object to unpack the message into.
+ * @param[in] src_p Message to unpack.
+ * @param[in] size Size of src_p.
+ *
+ * @return zero(0) or negative error code.
+ */
+int frac_can_xcp_request_unpack(
+    struct frac_can_xcp_request_t *dst_p,
+    const uint8_t *src_p,
+    size_t size);
+
+/**
+ * Init message fields to default values from XcpRequest.
+ *
+ * @param[in] msg_p Message to init.
+ *
+ * @return zero(0) on success or (-1) in case of nullptr argument.
+ */
+int frac_can_xcp_request_init(struct frac_can_xcp_request_t *msg_p);
+
+/**
+ * Check that given signal is in allowed range.
+ *
+ * @param[in] value Signal to check.
+ *
+ * @return true if in range, false otherwise.
+ */
+bool frac_can_xcp_request_xcp_command_is_in_range(uint8_t value);
+
+/**
+ * Pack message XcpResponse.
+ *
+ * @param[out] dst_p Buffer to pack the message into.
+ * @param[in] src_p Data to pack.
+ * @param[in] size Size of dst_p.
+ *
+ * @return Size of packed data, or negative error code.
+ */
+int frac_can_xcp_response_pack(
+    uint8_t *dst_p,
+    const struct frac_can_xcp_response_t *src_p,
+    size_t size);
+
+/**
+ * Init message fields to default values from XcpResponse.
+ *
+ * @param[in] msg_p Message to init.
+ *
+ * @return zero(0) on success or (-1) in case of nullptr argument.
+ */
+int frac_can_xcp_response_init(struct frac_can_xcp_response_t *msg_p);
+
+/**
+ * Check that given signal is in allowed range.
+ *
+ * @param[in] value Signal to check.
+ *
+ * @return true if in range, false otherwise.
+ */
+bool frac_can_xcp_response_xcp_pid_is_in_range(uint8_t value);
 
 #ifdef __cplusplus
 }

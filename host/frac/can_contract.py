@@ -50,6 +50,11 @@ STATUS_MESSAGE = "EcuStatus"
 RHO_HAT_MESSAGE = "EcuRhoHat"
 RHO_HAT_D_MESSAGE = "EcuRhoHatD"
 TESTER_MESSAGE = "TesterCmd"
+#: XCP on CAN FD (docs/xcp.md): transport frames, one XCP packet each; no Crc/Counter (XCP has its own checks)
+XCP_REQUEST_MESSAGE = "XcpRequest"
+XCP_RESPONSE_MESSAGE = "XcpResponse"
+XCP_MESSAGES = frozenset({XCP_REQUEST_MESSAGE, XCP_RESPONSE_MESSAGE})
+XCP_PAYLOAD_BYTES = 64  # MAX_CTO = MAX_DTO
 MODE_REQUEST_KEEP = 3  # TesterCmd.ModeRequest raw value: leave the mode unchanged
 #: dbc/frac.dbc next to this source tree (editable install or run from source), the first default
 _SOURCE_TREE_DBC = Path(__file__).resolve().parents[2] / "dbc" / "frac.dbc"
@@ -209,6 +214,9 @@ def contract_violations(db: Database) -> list[str]:
     """
     problems: list[str] = []
     for message in db.messages:
+        if message.name in XCP_MESSAGES:
+            problems += _xcp_violations(message)
+            continue
         if message.is_extended_frame or message.frame_id > 0x7FF:
             problems.append(f"{message.name}: ID 0x{message.frame_id:X} is not an 11-bit standard ID")
         if not 2 <= message.length <= MAX_PAYLOAD_BYTES:
@@ -229,6 +237,21 @@ def contract_violations(db: Database) -> list[str]:
                     break
                 owner[bit] = signal.name
             problems += _check_signal(message, signal)
+    return problems
+
+
+def _xcp_violations(message: Message) -> list[str]:
+    """The rules of an XCP transport frame: 11-bit ID, CAN FD, 64 bytes, one sender, byte 0 = the PID signal."""
+    problems: list[str] = []
+    if message.is_extended_frame or message.frame_id > 0x7FF:
+        problems.append(f"{message.name}: ID 0x{message.frame_id:X} is not an 11-bit standard ID")
+    if not message.is_fd or message.length != XCP_PAYLOAD_BYTES:
+        problems.append(f"{message.name}: XCP on CAN FD needs a {XCP_PAYLOAD_BYTES}-byte CAN FD frame")
+    if len(message.senders) != 1:
+        problems.append(f"{message.name}: needs exactly one sender, has {message.senders}")
+    if [(s.start, s.length, s.is_signed) for s in message.signals] != [(0, 8, False)]:
+        problems.append(f"{message.name}: one unsigned 8-bit signal at bit 0 (the XCP PID / command code)")
+    problems += _check_timing(message)
     return problems
 
 

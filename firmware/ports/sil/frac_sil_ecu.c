@@ -74,6 +74,7 @@ uint32_t frac_sil_ecu_counter_value(const frac_sil_ecu *ecu, uint32_t index);
 uint32_t frac_sil_ecu_corner_state(const frac_sil_ecu *ecu, uint32_t corner);
 uint32_t frac_sil_ecu_cycle_counter(const frac_sil_ecu *ecu);
 uint32_t frac_sil_ecu_mode(const frac_sil_ecu *ecu);
+frac_app *frac_sil_ecu_app(frac_sil_ecu *ecu);
 
 /* ------------------------------------------------------------------------ */
 /* The port: a bounded transmit queue                                        */
@@ -257,4 +258,10 @@ uint32_t frac_sil_ecu_cycle_counter(const frac_sil_ecu *ecu)
 uint32_t frac_sil_ecu_mode(const frac_sil_ecu *ecu)
 {
     return (ecu != NULL) ? (uint32_t)frac_app_mode(&ecu->app) : 0u;
+}
+
+/** The application inside the in-process ECU, for the XCP port (frac_sil_xcp.c); NULL if not initialised. */
+frac_app *frac_sil_ecu_app(frac_sil_ecu *ecu)
+{
+    return (ecu != NULL && ecu->ready) ? &ecu->app : NULL;
 }

@@ -6,6 +6,8 @@
 * tests/vectors/codec_vectors.{json,h}          from dbc/frac.dbc            (frac.codegen.codec_vectors)
 * firmware/generated/frac_fam_tables.{c,h}      from the default calibration (frac.codegen.fam_tables)
 * firmware/generated/frac_calibration.{c,h}     from the default calibration (frac.codegen.calibration_header)
+* firmware/generated/frac_xcp_map.{c,h}         from host/frac/xcp/layout.py (frac.codegen.xcp_map)
+* firmware/generated/frac_ecu.a2l               from the layout, the calibration and the DBC (frac.codegen.a2l)
 * firmware/ports/cortex-m/suites/frac_target_vectors.{c,h}
                                                 closed-loop float runs of the default calibration
                                                 (frac.codegen.target_vectors: on-target law vectors)
@@ -22,7 +24,7 @@ import tempfile
 from pathlib import Path
 
 from frac.calibration import CalibrationError, load_calibration
-from frac.codegen import REPO_ROOT, calibration_header, codec, codec_vectors, fam_tables, target_vectors
+from frac.codegen import REPO_ROOT, a2l, calibration_header, codec, codec_vectors, fam_tables, target_vectors, xcp_map
 
 
 def _relative(path: Path) -> str:
@@ -43,6 +45,8 @@ def all_outputs() -> dict[Path, str]:
     files.update(fam_tables.outputs(cal))
     files.update(calibration_header.outputs(cal))
     files.update(target_vectors.outputs(cal))
+    files.update(xcp_map.outputs())
+    files.update(a2l.outputs(cal))
     return files
 
 

@@ -18,6 +18,8 @@ import can
 from frac.hil.errors import EcuError
 from frac.hil.frames import ecu_port_accepts
 from frac.sil.ecu import InProcessEcu
+from frac.sil.xcp import InProcessXcp
+from frac.xcp.frames import is_xcp_request
 
 
 class InProcessEcuNode:
@@ -32,9 +34,12 @@ class InProcessEcuNode:
     synchronous = True  # when pumped with service(): its answers are on the bus when service() returns
     name = "in-process"
 
-    def __init__(self, bus: can.BusABC, ecu: InProcessEcu, clock_us: Callable[[], int]) -> None:
+    def __init__(
+        self, bus: can.BusABC, ecu: InProcessEcu, clock_us: Callable[[], int], xcp: InProcessXcp | None = None
+    ) -> None:
         self.bus = bus
         self.ecu = ecu
+        self.xcp = xcp  # the ECU's XCP slave (docs/xcp.md section 11), None: no XCP on this ECU
         self.clock_us = clock_us
         self.killed = False
         self.frames_in = 0
@@ -47,6 +52,15 @@ class InProcessEcuNode:
     def _handle(self, msg: can.Message) -> None:
         self.frames_in += 1
         if self.killed:
+            return
+        if self.xcp is not None:
+            if not (ecu_port_accepts(msg) or is_xcp_request(msg)):
+                self.frames_filtered += 1
+                return
+            self.xcp.on_frame(msg, self.clock_us())
+            for out in self.ecu.pop_tx() + self.xcp.pop_tx():
+                self.bus.send(out)
+            self.xcp.service_store()
             return
         if not ecu_port_accepts(msg):
             self.frames_filtered += 1
@@ -98,6 +112,8 @@ class InProcessEcuNode:
     def restart(self) -> None:
         with self._lock:
             self.ecu.restart()
+            if self.xcp is not None:
+                self.xcp.attach()
             self.killed = False
 
     def wait_ready(self, timeout_s: float = 0.0) -> None:
