@@ -116,6 +116,9 @@ static frac_xcp_hook_result validate_and_commit(void *ctx, uint32_t region, uint
     uint8_t saved[FRAC_XCP_PACKET_MAX];
     uint32_t covered = 0u;
     uint32_t i;
+    /* live: the law runs on the working page, so a write must be whole values (one DOWNLOAD = one
+     * step boundary); offline (law on the reference page): any bytes, the switch back validates all */
+    const bool live = frac_xcp_ecu_page(&ex->xcp) == FRAC_XCP_PAGE_WORKING;
     if (dst == NULL || len == 0u || len > sizeof saved) {
         count(&ex->counters.writes_read_only);
         return FRAC_XCP_HOOK_PROTECTED;
@@ -126,6 +129,7 @@ static frac_xcp_hook_result validate_and_commit(void *ctx, uint32_t region, uint
         const uint32_t lo = (offset > c->offset) ? offset : c->offset;
         const uint32_t hi = (offset + len < c_end) ? offset + len : c_end;
         uint32_t e;
+        uint32_t first;
         if (c->region != region || lo >= hi) {
             continue;
         }
@@ -133,16 +137,18 @@ static frac_xcp_hook_result validate_and_commit(void *ctx, uint32_t region, uint
             count(&ex->counters.writes_read_only);
             return FRAC_XCP_HOOK_PROTECTED;
         }
-        if ((lo - c->offset) % c->size != 0u || (hi - c->offset) % c->size != 0u) {
-            count(&ex->counters.writes_misaligned);
-            return FRAC_XCP_HOOK_REJECTED;
-        }
-        if ((c->flags & FRAC_XCP_CHAR_CURVE) != 0u && frac_xcp_ecu_page(&ex->xcp) == FRAC_XCP_PAGE_WORKING) {
+        if (live && (c->flags & FRAC_XCP_CHAR_CURVE) != 0u) {
             count(&ex->counters.writes_curve_live);
             return FRAC_XCP_HOOK_PROTECTED;
         }
-        for (e = 0u; e < (hi - lo) / c->size; ++e) {
-            if (!element_ok(ex, c, element(c, data + (lo - offset), e))) {
+        if (live && ((lo - c->offset) % c->size != 0u || (hi - c->offset) % c->size != 0u)) {
+            count(&ex->counters.writes_misaligned); /* part of an element would tear a value the law uses */
+            return FRAC_XCP_HOOK_REJECTED;
+        }
+        /* every complete element inside the write (offline: the page switch checks the rest) */
+        first = (lo - c->offset + c->size - 1u) / c->size;
+        for (e = first; c->offset + (e + 1u) * c->size <= hi; ++e) {
+            if (!element_ok(ex, c, element(c, data + (c->offset + e * c->size - offset), 0u))) {
                 count(&ex->counters.writes_out_of_limits);
                 return FRAC_XCP_HOOK_REJECTED;
             }
@@ -155,7 +161,7 @@ static frac_xcp_hook_result validate_and_commit(void *ctx, uint32_t region, uint
     }
     memcpy(saved, dst + offset, len);
     memcpy(dst + offset, data, len);
-    if (frac_params_check(&ex->cal) != FRAC_STATUS_OK) { /* never with the generated limits; kept as a net */
+    if (live && frac_params_check(&ex->cal) != FRAC_STATUS_OK) { /* never with the generated limits: a net */
         memcpy(dst + offset, saved, len);
         count(&ex->counters.writes_out_of_limits);
         return FRAC_XCP_HOOK_REJECTED;

@@ -37,9 +37,10 @@ def _user_errors() -> tuple[type[BaseException], ...]:
     from frac.report.cli import ReportError
     from frac.road import RoadError
     from frac.simulate import SimulationError
+    from frac.xcp.client import XcpError
 
     return (CliError, CalibrationError, ControllerError, RoadError, SimulationError, PlantError, MetricsError, FrfError,
-            FrontierError, ReportError)  # fmt: skip
+            FrontierError, ReportError, XcpError)  # fmt: skip
 
 
 # ---------------------------------------------------------------------------
@@ -413,6 +414,7 @@ def _cmd_hil(args: argparse.Namespace) -> int:
     if args.external_ecu and args.ecu is not None:
         raise CliError("--ecu PATH starts frac-ecu; --external-ecu uses one already on the bus: give one of them")
     ecu_kind = "external" if args.external_ecu else ("process" if args.ecu is not None else None)
+    xcp = _xcp_attachment(args)
     out_dir = _prepare_out(args.out)
     try:
         cfg = HilConfig(
@@ -421,7 +423,7 @@ def _cmd_hil(args: argparse.Namespace) -> int:
             response_timeout_s=args.response_timeout, faults=[parse_fault(f) for f in args.fault or ()],
             tester=[parse_tester_action(t) for t in args.tester or ()], imperfections=_imperfections(args),
             log_path=None if args.log_format == "none" else out_dir / "bus", log_format=args.log_format,
-            progress=_progress("hil", args.quiet), stop=stop,
+            progress=_progress("hil", args.quiet), stop=stop, xcp=xcp,
         )  # fmt: skip
         cfg.check()
         if args.calibration is not None and cfg.resolved_ecu() == "process":
@@ -457,10 +459,45 @@ def _cmd_hil(args: argparse.Namespace) -> int:
         print(f"fault {fault['fault']}: {fault['affected']} frames/cycles affected")
     if result.realtime is not None:
         print("\n".join(result.realtime.lines()))
+    if xcp is not None:
+        _write_xcp_log(xcp, args.xcp_log, result.completed_cycles)
     log = f", bus log {result.bus_log}" if result.bus_log else ""
     print(f"wrote {out_dir / 'metrics.json'}, {out_dir / 'hil.json'}, time series ({args.format}){log} and "
           f"{sum(p.suffix == '.png' for p in written)} plots to {out_dir}")  # fmt: skip
     return 0
+
+
+def _xcp_attachment(args: argparse.Namespace) -> Any:
+    """``--xcp-log FILE``: the in-process ECU's XCP slave and a DAQ list for the run (checked before the run)."""
+    if args.xcp_log is None:
+        return None
+    import os
+
+    from frac.xcp.client import load_key
+    from frac.xcp.hil import DEFAULT_SIGNALS, XcpAttachment
+    from frac.xcp.record import check_path
+
+    check_path(args.xcp_log)
+    if args.xcp_log.exists():
+        raise CliError(f"{args.xcp_log} exists: choose a new file (a recording is never overwritten)")
+    if args.interface != "virtual" or args.ecu is not None or args.external_ecu or args.timing != "lockstep":
+        raise CliError("--xcp-log records the in-process ECU in lockstep timing (virtual bus); over vcan use "
+                       "'frac xcp measure' beside the run")  # fmt: skip
+    key = load_key(args.xcp_key_file) if (args.xcp_key_file or os.environ.get("FRAC_XCP_KEY")) else bytes(16)
+    signals = args.xcp_signal or DEFAULT_SIGNALS
+    return XcpAttachment(key=key, signals=signals)
+
+
+def _write_xcp_log(xcp: Any, path: Path, cycles: int) -> None:
+    from frac.xcp.record import write_recording
+
+    for err in xcp.errors:
+        print(f"frac: warning: XCP {err}", file=sys.stderr)
+    if xcp.recording is None:
+        raise CliError("XCP: no DAQ recording (the session failed; see the warnings)")
+    n = len(xcp.recording.timestamps_us)
+    write_recording(xcp.recording, path)
+    print(f"XCP DAQ: {n} samples of {len(xcp.recording.signals)} signals in {cycles} control steps, wrote {path}")
 
 
 # ---------------------------------------------------------------------------
@@ -643,6 +680,14 @@ def _add_hil_parser(sub: Any) -> None:
                    help="bus log DIR/bus.<fmt>: candump .log, Vector ASC or BLF, or none")  # fmt: skip
     p.add_argument("--no-plots", action="store_true", help="skip the PNG plots")
     p.add_argument("--quiet", action="store_true", help="no progress output")
+    p.add_argument("--xcp-log", type=Path, metavar="FILE", default=None,
+                   help="record DAQ of the ECU over XCP during the run (in-process ECU, lockstep): FILE.mf4 "
+                        "(asammdf) or FILE.csv, one sample per control step (docs/xcp.md section 11)")  # fmt: skip
+    p.add_argument("--xcp-signal", action="append", metavar="NAME",
+                   help="measurement to record (repeatable; default: cycle_counter and sigma, lambda, kd, rho_hat, "
+                        "force_cmd of every corner; 'frac xcp list' names them)")  # fmt: skip
+    p.add_argument("--xcp-key-file", type=Path, metavar="FILE",
+                   help="calibration key (32 hex digits); default FRAC_XCP_KEY, else the all-zero development key")
     _add_calibration_option(p)
     _add_plant_options(p)
     p.set_defaults(func=_cmd_hil)
@@ -678,6 +723,7 @@ def build_parser() -> argparse.ArgumentParser:
     from frac.controllers import CONTROLLER_HELP
     from frac.frontier.cli import add_parser as add_frontier_parser
     from frac.report.cli import add_parser as add_report_parser
+    from frac.xcp.cli import add_parser as add_xcp_parser
 
     controllers_help = "; ".join(f"{k}: {v}" for k, v in CONTROLLER_HELP.items())
     parser = argparse.ArgumentParser(
@@ -701,6 +747,7 @@ def build_parser() -> argparse.ArgumentParser:
     _add_busload_parser(sub)
     add_frontier_parser(sub)
     add_report_parser(sub)
+    add_xcp_parser(sub)
     return parser
 
 

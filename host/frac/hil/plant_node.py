@@ -152,8 +152,10 @@ class PlantNode:
         channel: str = "",
         progress: Callable[[float], None] | None = None,
         stop: threading.Event | None = None,
+        on_cycle: Callable[[int], None] | None = None,
     ) -> None:
         self.settings = settings or NodeSettings()
+        self.on_cycle = on_cycle  # called at the start of every lockstep cycle (XCP actions, frac.xcp.hil)
         if self.settings.timing not in TIMINGS:
             raise ValueError(f"unknown timing {self.settings.timing!r}; choose one of {', '.join(TIMINGS)}")
         self.cal = cal
@@ -417,6 +419,8 @@ class PlantNode:
         for k in range(self.n_steps):
             self._now_us = round(k * self.period_s * 1e6)
             self._log_seq = 0
+            if self.on_cycle is not None:
+                self.on_cycle(k)
             self._ecu_events(k)
             self._send(self._cycle_frames(k), k, wall=False)
             if self.ecu.synchronous:

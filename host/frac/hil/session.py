@@ -83,6 +83,7 @@ class HilConfig:
     ecu_ready_timeout_s: float = 10.0
     progress: Callable[[float], None] | None = None
     stop: threading.Event | None = None  # set it to end the run at the next cycle (as an interrupt)
+    xcp: Any = None  # frac.xcp.hil.XcpAttachment: the in-process ECU's XCP slave, a session, DAQ (--xcp-log)
 
     def resolved_ecu(self) -> str:
         kind = self.ecu or ("in-process" if self.interface == "virtual" else "process")
@@ -213,6 +214,10 @@ def run_hil(cal: Calibration, cfg: HilConfig) -> HilResult:
         )  # fmt: skip
         if isinstance(ecu, InProcessEcuNode):
             ecu.clock_us = node.sim_clock_us  # simulated time drives the in-process ECU's clock
+        if cfg.xcp is not None:
+            if not isinstance(ecu, InProcessEcuNode) or cfg.timing != "lockstep":
+                raise HilError("XCP in a HIL run needs the in-process ECU in lockstep timing")
+            cfg.xcp.attach(ecu, node)
         if isinstance(ecu, EcuProcess):
             t0 = time.perf_counter()
             ecu.start()
@@ -226,6 +231,8 @@ def run_hil(cal: Calibration, cfg: HilConfig) -> HilResult:
             node.run()
         finally:
             timings["run_s"] = time.perf_counter() - t0
+            if cfg.xcp is not None and cfg.xcp.attached:
+                cfg.xcp.finish()
     except BaseException as exc:
         error = exc
     finally:
