@@ -51,8 +51,8 @@ if [[ ! -x .venv/bin/python ]]; then
   "$PY" -m venv .venv
 fi
 STAMP=.venv/.frac-installed
-EXTRAS="test"
-((PY_ONLY)) || EXTRAS="test,hil"
+EXTRAS="test,xcp"
+((PY_ONLY)) || EXTRAS="test,xcp,hil"
 if [[ ! -f $STAMP || pyproject.toml -nt $STAMP || "$(cat "$STAMP")" != "$EXTRAS" ]]; then
   log "pip install -e .[$EXTRAS]"
   .venv/bin/python -m pip install -q --upgrade pip >/dev/null

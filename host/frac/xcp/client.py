@@ -156,19 +156,20 @@ class XcpSession:
             with _pyxcp_errors("unlocking (GET_SEED/UNLOCK)"):
                 self.master.cond_unlock()
         except XcpError:
-            self.close()
+            self.close(disconnect=False)  # a wrong key already closed the session (ASAM): nothing would answer
             raise
         return self
 
     def __exit__(self, *exc: object) -> None:
         self.close()
 
-    def close(self) -> None:
+    def close(self, disconnect: bool = True) -> None:
         if self.master is None:
             return
         try:
-            self.master.disconnect()
-        except BaseException:  # noqa: BLE001 - the session is going anyway (a wrong key already closed it)
+            if disconnect:
+                self.master.disconnect()
+        except BaseException:  # noqa: BLE001 - the session is going anyway
             pass
         try:
             self.master.__exit__(None, None, None)

@@ -1,0 +1,247 @@
+"""pyxcp against the ECU's XCP slave (firmware/src/frac_ecu_xcp.c) on python-can's virtual bus.
+
+The in-process ECU is the C application of frac-ecu with its XCP binding; pyxcp 0.29.20 is the
+master (through frac.xcp.client). Asserted: the documented answer to each request (docs/xcp.md
+section 11) and that nothing XCP does moves the control outputs except an accepted write.
+"""
+
+from __future__ import annotations
+
+import struct
+import time
+from collections.abc import Iterator
+from pathlib import Path
+
+import can
+import numpy as np
+import pytest
+
+pytest.importorskip("pyxcp")
+
+from pyxcp.checksum import check as crc_check  # noqa: E402
+
+from frac.calibration import load_calibration  # noqa: E402
+from frac.codegen.calibration_header import law_constants  # noqa: E402
+from frac.codegen.fam_tables import fam_tables  # noqa: E402
+from frac.hil.inprocess_ecu import InProcessEcuNode, wall_clock_us  # noqa: E402
+from frac.hil.session import HilConfig, run_hil  # noqa: E402
+from frac.road import make_road  # noqa: E402
+from frac.sil.ecu import InProcessEcu  # noqa: E402
+from frac.sil.xcp import InProcessXcp  # noqa: E402
+from frac.xcp import layout as L  # noqa: E402
+from frac.xcp.client import XcpError, XcpSession, XcpTarget  # noqa: E402
+from frac.xcp.frames import xcp_ids  # noqa: E402
+from frac.xcp.hil import XcpAttachment  # noqa: E402
+
+pytestmark = pytest.mark.firmware
+KEY = bytes.fromhex("000102030405060708090a0b0c0d0e0f")
+
+
+class Rig:
+    """An in-process ECU with XCP served from a thread on its own virtual channel (no car: no steps)."""
+
+    def __init__(self, channel: str, nvm: Path | None = None) -> None:
+        self.ecu = InProcessEcu()
+        self.xcp = InProcessXcp(self.ecu, KEY, nvm_path=nvm)
+        self.ecu_bus = can.Bus(interface="virtual", channel=channel, fd=True)
+        self.node = InProcessEcuNode(self.ecu_bus, self.ecu, wall_clock_us(), xcp=self.xcp)
+        self.node.start_thread(poll_s=0.002)
+        self.channel = channel
+        self.buses: list[can.BusABC] = []
+
+    def bus(self) -> can.BusABC:
+        b = can.Bus(interface="virtual", channel=self.channel, fd=True)
+        self.buses.append(b)
+        return b
+
+    def session(self, key: bytes = KEY) -> XcpSession:
+        return XcpSession(XcpTarget(bus=self.bus(), key=key, timeout_s=0.5))
+
+    def close(self) -> None:
+        self.node.stop_thread()
+        for b in [*self.buses, self.ecu_bus]:
+            b.shutdown()
+
+
+@pytest.fixture
+def rig(request: pytest.FixtureRequest, tmp_path: Path) -> Iterator[Rig]:
+    r = Rig(f"xcp-{request.node.name}", nvm=tmp_path / "nvm.bin")
+    yield r
+    r.close()
+
+
+def test_connect_unlock_identify(rig: Rig) -> None:
+    with rig.session() as s:
+        st = s.master.getStatus()
+        assert not st.resourceProtectionStatus.calpag and not st.resourceProtectionStatus.daq
+        assert s.master.slaveProperties.maxCto == 64 and s.master.slaveProperties.maxDto == 64
+        assert str(s.master.identifier(1)) == "frac_ecu.a2l"
+    c = rig.xcp.counters()
+    assert c["seeds"] == 2 and c["xcp_key_failures"] == 0
+
+
+def test_upload_is_the_reference_calibration(rig: Rig) -> None:
+    cal = load_calibration()
+    consts = law_constants(cal).as_dict()
+    with rig.session() as s:
+        for c in L.CHARACTERISTICS:
+            data = s.upload(c.address, c.size * c.count)
+            fmt = {"SLONG": "<i", "A_INT64": "<q"}[c.datatype]
+            raw = [struct.unpack_from(fmt, data, i * c.size)[0] for i in range(c.count)]
+            if c.name == "fam_lambda":
+                assert raw == list(fam_tables(cal).lambda_q24)
+            elif c.name == "fam_kd":
+                assert raw == list(fam_tables(cal).kd_q14)
+            else:
+                want = consts[c.name]
+                assert raw == (list(want) if isinstance(want, tuple) else [want]), c.name
+
+
+def test_download_upload_checksum_revert_store(rig: Rig, tmp_path: Path) -> None:
+    with rig.session() as s:
+        s.write("constant_kd", [1500.0])
+        s.write("k0", [15000.0, 15500.0, 21000.0, 21500.0])
+        assert s.read("constant_kd") == [1500.0]
+        assert s.read("k0") == [15000.0, 15500.0, 21000.0, 21500.0]
+        for region in range(L.REGION_MEAS):  # BUILD_CHECKSUM = CRC of the uploaded bytes, whole regions
+            addr, n = L.region_address(region), L.region_length(region)
+            assert s.checksum(addr, n) == crc_check(s.upload(addr, n), "XCP_CRC_16_CITT")
+        s.store()
+        image = (tmp_path / "nvm.bin").read_bytes()  # the emulated NVM: the working page, CAL region first
+        off = L.characteristic("constant_kd").offset
+        assert struct.unpack_from("<i", image, off)[0] == 1500 * 2**14
+        assert len(image) == sum(L.region_length(r) for r in range(L.REGION_MEAS))
+        s.revert()
+        assert s.read("constant_kd") == [1200.0]
+    assert rig.xcp.counters()["xcp_writes_committed"] == 2
+
+
+def test_wrong_key_closes_the_session_and_locks_out_seeds(rig: Rig) -> None:
+    with pytest.raises(XcpError, match="ERR_ACCESS_LOCKED"):
+        rig.session(key=bytes(16)).__enter__()
+    c = rig.xcp.counters()
+    assert c["xcp_key_failures"] == 1
+    # within the 1 s lockout even the right key gets no seed
+    with pytest.raises(XcpError, match="ERR_RESOURCE_TEMPORARY_NOT_ACCESSIBLE"):
+        rig.session().__enter__()
+    assert rig.xcp.counters()["seeds_refused"] >= 1
+    time.sleep(1.05)  # FRAC_ECU_XCP_LOCKOUT_US later the right key unlocks
+    with rig.session() as s:
+        assert not s.master.getStatus().resourceProtectionStatus.calpag
+    assert rig.ecu.counters()["rx_frames"] == 0  # nothing of it reached the application
+
+
+def test_refused_writes_change_nothing(rig: Rig) -> None:
+    kd = L.characteristic("constant_kd")
+    with rig.session() as s:
+        before = s.upload(L.region_address(0), L.region_length(0))
+        curve_before = s.upload(L.FAM_KD_ADDRESS, 1028)
+        with pytest.raises(XcpError, match="ERR_OUT_OF_RANGE"):  # beyond the A2L limit (20000 N s/m)
+            s.download(kd.address, struct.pack("<i", 20001 * 2**14))
+        with pytest.raises(XcpError, match="ERR_OUT_OF_RANGE"):  # force limit above the DBC's 4000 N
+            s.download(L.characteristic("force_limit").address, struct.pack("<i", 4001 * 2**16))
+        with pytest.raises(XcpError, match="ERR_OUT_OF_RANGE"):  # not whole newtons
+            s.download(L.characteristic("force_limit").address, struct.pack("<i", 2000 * 2**16 + 1))
+        with pytest.raises(XcpError, match="ERR_OUT_OF_RANGE"):  # half a value while the law runs on it
+            s.download(kd.address, b"\x00\x00")
+        with pytest.raises(XcpError, match="ERR_WRITE_PROTECTED"):  # derived constant
+            s.download(L.characteristic("beta").address, struct.pack("<i", 1))
+        with pytest.raises(XcpError, match="ERR_WRITE_PROTECTED"):  # a FAM curve while the law uses it
+            s.download(L.FAM_KD_ADDRESS, struct.pack("<i", 1000 * 2**14))
+        with pytest.raises(XcpError, match="ERR_ACCESS_DENIED"):  # outside the map
+            s.download(0x0003_0000, b"\x01")
+        with pytest.raises(XcpError, match="ERR_WRITE_PROTECTED"):  # measurements are read-only
+            s.download(L.MEAS_ADDRESS, b"\x01")
+        # an inconsistent working page is refused at the switch back: the law stays on the reference page
+        s.set_ecu_page(1)
+        s.download(L.FAM_KD_ADDRESS + 2, b"\xff\x7f")  # offline: bytes allowed, now kd[0] is out of limits
+        with pytest.raises(XcpError, match="ERR_PAGE_NOT_VALID"):
+            s.set_ecu_page(0)
+        assert s.master.getCalPage(0x01, 0) == 1
+        s.download(L.FAM_KD_ADDRESS, curve_before[:4])
+        s.set_ecu_page(0)
+        assert s.upload(L.region_address(0), L.region_length(0)) == before
+        assert s.upload(L.FAM_KD_ADDRESS, 1028) == curve_before
+    c = rig.xcp.counters()
+    assert c["writes_out_of_limits"] == 3 and c["writes_misaligned"] == 1 and c["writes_curve_live"] == 1
+    assert c["page_switch_refused"] == 1
+
+
+def test_malformed_xcp_frames_are_counted_and_never_reach_the_application(rig: Rig) -> None:
+    request, response = xcp_ids()
+    bus = rig.bus()
+    frames = [
+        can.Message(arbitration_id=request, data=b"\xff\x00", is_extended_id=False),  # classic CONNECT: accepted too
+        can.Message(arbitration_id=request, data=b"", is_fd=True, is_extended_id=False),  # empty
+        can.Message(arbitration_id=request, is_remote_frame=True, is_extended_id=False, dlc=2),
+        can.Message(arbitration_id=request, data=b"\xff\x00", is_fd=True, is_extended_id=False),  # CONNECT
+        can.Message(arbitration_id=request, data=b"\x42", is_fd=True, is_extended_id=False),  # unknown command
+        can.Message(arbitration_id=request, data=b"\xf6", is_fd=True, is_extended_id=False),  # SET_MTA, too short
+        can.Message(arbitration_id=request, data=bytes(range(64)), is_fd=True, is_extended_id=False),
+    ]
+    for f in frames:
+        bus.send(f)
+    answers = []
+    while (m := bus.recv(0.5)) is not None:
+        if m.arbitration_id == response:
+            answers.append(bytes(m.data[:2]))
+    assert answers[0][0] == 0xFF  # CONNECT answered
+    assert b"\xfe\x20" in answers and b"\xfe\x21" in answers  # ERR_CMD_UNKNOWN, ERR_CMD_SYNTAX
+    c = rig.xcp.counters()
+    assert c["frames"] == 7 and c["bad_frames"] == 2  # the empty and the remote frame
+    assert rig.ecu.counters()["rx_frames"] == 0 and rig.ecu.counters()["unknown_id"] == 0
+
+
+# ---------------------------------------------------------------------------------------------- HIL runs
+
+CAL = None
+
+
+def _road():  # a 5 cm bump at 0.6 s
+    cal = load_calibration()
+    return cal, make_road("bump", cal.vehicle, start_m=12.0)
+
+
+def test_daq_10s_at_1khz_no_lost_sample_and_outputs_bit_identical() -> None:
+    cal, road = _road()
+    plain = run_hil(cal, HilConfig(road=road, duration_s=10.0, channel="xcp-daq-plain"))
+    att = XcpAttachment(key=KEY)
+    measured = run_hil(cal, HilConfig(road=road, duration_s=10.0, channel="xcp-daq", xcp=att))
+    assert att.errors == []
+    assert np.array_equal(plain.forces_raw, measured.forces_raw)  # measuring changes no output bit
+    rec = att.recording
+    assert rec is not None
+    n = measured.completed_cycles
+    assert n == 10_000 and len(rec.timestamps_us) == n  # one sample per control step, none lost
+    names = [s.name for s in rec.signals]
+    cycles = rec.raw[:, names.index("cycle_counter")]
+    assert np.array_equal(cycles, np.arange(1, n + 1))
+    assert np.array_equal(np.diff(rec.timestamps_us), np.full(n - 1, 1000))  # the step's time, 1 µs ticks
+    # the sampled ActuatorCmd force of step k is what the plant applied in cycle k
+    for j, corner in enumerate(("FL", "FR", "RL", "RR")):
+        assert np.array_equal(rec.raw[:, names.index(f"force_cmd_{corner}")], measured.forces_raw[:, j])
+    assert att.xcp is not None and att.xcp.counters()["xcp_dto_dropped"] == 0
+
+
+def test_kd_change_mid_run_shows_in_the_ride_metrics() -> None:
+    cal, road = _road()
+    k_change = 500  # 0.5 s, before the bump
+    scale = 1.5
+
+    def kd_scale(s: XcpSession) -> None:
+        s.write("fam_kd", [v * scale for v in s.read("fam_kd")])
+
+    base_att = XcpAttachment(key=KEY, signals=("kd_FL",))
+    base = run_hil(cal, HilConfig(road=road, duration_s=2.0, channel="xcp-kd-0", xcp=base_att))
+    att = XcpAttachment(key=KEY, signals=("kd_FL",), actions={k_change: kd_scale})
+    tuned = run_hil(cal, HilConfig(road=road, duration_s=2.0, channel="xcp-kd-1", xcp=att))
+    assert att.errors == [] and att.recording is not None and base_att.recording is not None
+    assert np.array_equal(base.forces_raw[:k_change], tuned.forces_raw[:k_change])  # no effect before
+    assert not np.array_equal(base.forces_raw[k_change:], tuned.forces_raw[k_change:])
+    kd_base, kd_tuned = base_att.recording.values[:, 0], att.recording.values[:, 0]
+    assert np.array_equal(kd_tuned[:k_change], kd_base[:k_change])
+    # the first step on the new curve: the same z, so K_D is 1.5x (to the curve's Q18.14 rounding)
+    assert kd_tuned[k_change] == pytest.approx(scale * kd_base[k_change], rel=1e-6)
+    m0, m1 = base.simulation.metrics(), tuned.simulation.metrics()
+    changed = [k for k in m0 if isinstance(m0[k], float) and abs(m1[k] - m0[k]) > 1e-3 * max(abs(m0[k]), 1e-12)]
+    assert changed, "a 1.5x K_D must change the ride metrics"
