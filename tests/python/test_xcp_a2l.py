@@ -12,7 +12,7 @@ from pya2l import model  # noqa: E402
 
 from frac.calibration import load_calibration  # noqa: E402
 from frac.codegen import REPO_ROOT, a2l, xcp_map  # noqa: E402
-from frac.xcp import layout as L  # noqa: E402
+from frac.xcp import layout  # noqa: E402
 from frac.xcp.frames import xcp_ids  # noqa: E402
 
 A2L = REPO_ROOT / "firmware" / "generated" / a2l.A2L_NAME
@@ -36,8 +36,8 @@ def test_generated_files_are_fresh() -> None:
 
 def test_every_characteristic_as_the_layout(db) -> None:  # type: ignore[no-untyped-def]
     got = {c.name: c for c in db.query(model.Characteristic).all()}
-    assert set(got) == {c.name for c in L.CHARACTERISTICS}
-    for c in L.CHARACTERISTICS:
+    assert set(got) == {c.name for c in layout.CHARACTERISTICS}
+    for c in layout.CHARACTERISTICS:
         rec = got[c.name]
         assert rec.address == c.address, c.name
         assert rec.type == ("CURVE" if c.is_curve else "VAL_BLK" if c.count > 1 else "VALUE")
@@ -52,7 +52,7 @@ def test_every_characteristic_as_the_layout(db) -> None:  # type: ignore[no-unty
 
 def test_every_measurement_as_the_layout(db) -> None:  # type: ignore[no-untyped-def]
     got = {m.name: m for m in db.query(model.Measurement).all()}
-    want = {s.name: s for s in L.signals()}
+    want = {s.name: s for s in layout.signals()}
     assert set(got) == set(want)
     for name, s in want.items():
         m = got[name]
@@ -61,7 +61,10 @@ def test_every_measurement_as_the_layout(db) -> None:  # type: ignore[no-untyped
         assert cm.coeffs_linear.a == pytest.approx(s.factor), name
     # every measurement lies in the MEAS region of the ECU's map (the slave answers nothing else)
     for s in want.values():
-        assert L.MEAS_ADDRESS <= s.address and s.address + L.TYPES[s.datatype][1] <= L.MEAS_ADDRESS + L.MEAS_SIZE
+        assert (
+            s.address >= layout.MEAS_ADDRESS
+            and s.address + layout.TYPES[s.datatype][1] <= layout.MEAS_ADDRESS + layout.MEAS_SIZE
+        )
 
 
 def test_if_data_xcp_names_the_dbc_ids_and_the_transport() -> None:
@@ -75,8 +78,8 @@ def test_if_data_xcp_names_the_dbc_ids_and_the_transport() -> None:
 
 def test_memory_segments_cover_the_map(db) -> None:  # type: ignore[no-untyped-def]
     segs = {s.name: s for s in db.query(model.MemorySegment).all()}
-    for region, name in enumerate(L.REGION_NAMES):
-        assert segs[name].address == L.region_address(region) and segs[name].size == L.region_length(region)
+    for region, name in enumerate(layout.REGION_NAMES):
+        assert segs[name].address == layout.region_address(region) and segs[name].size == layout.region_length(region)
 
 
 def test_a2l_follows_the_calibration(tmp_path: Path) -> None:

@@ -18,20 +18,20 @@ import pytest
 
 pytest.importorskip("pyxcp")
 
-from pyxcp.checksum import check as crc_check  # noqa: E402
+from pyxcp.checksum import check as crc_check
 
-from frac.calibration import load_calibration  # noqa: E402
-from frac.codegen.calibration_header import law_constants  # noqa: E402
-from frac.codegen.fam_tables import fam_tables  # noqa: E402
-from frac.hil.inprocess_ecu import InProcessEcuNode, wall_clock_us  # noqa: E402
-from frac.hil.session import HilConfig, run_hil  # noqa: E402
-from frac.road import make_road  # noqa: E402
-from frac.sil.ecu import InProcessEcu  # noqa: E402
-from frac.sil.xcp import InProcessXcp  # noqa: E402
-from frac.xcp import layout as L  # noqa: E402
-from frac.xcp.client import XcpError, XcpSession, XcpTarget  # noqa: E402
-from frac.xcp.frames import xcp_ids  # noqa: E402
-from frac.xcp.hil import XcpAttachment  # noqa: E402
+from frac.calibration import load_calibration
+from frac.codegen.calibration_header import law_constants
+from frac.codegen.fam_tables import fam_tables
+from frac.hil.inprocess_ecu import InProcessEcuNode, wall_clock_us
+from frac.hil.session import HilConfig, run_hil
+from frac.road import make_road
+from frac.sil.ecu import InProcessEcu
+from frac.sil.xcp import InProcessXcp
+from frac.xcp import layout
+from frac.xcp.client import XcpError, XcpSession, XcpTarget
+from frac.xcp.frames import xcp_ids
+from frac.xcp.hil import XcpAttachment
 
 pytestmark = pytest.mark.firmware
 KEY = bytes.fromhex("000102030405060708090a0b0c0d0e0f")
@@ -84,7 +84,7 @@ def test_upload_is_the_reference_calibration(rig: Rig) -> None:
     cal = load_calibration()
     consts = law_constants(cal).as_dict()
     with rig.session() as s:
-        for c in L.CHARACTERISTICS:
+        for c in layout.CHARACTERISTICS:
             data = s.upload(c.address, c.size * c.count)
             fmt = {"SLONG": "<i", "A_INT64": "<q"}[c.datatype]
             raw = [struct.unpack_from(fmt, data, i * c.size)[0] for i in range(c.count)]
@@ -103,14 +103,14 @@ def test_download_upload_checksum_revert_store(rig: Rig, tmp_path: Path) -> None
         s.write("k0", [15000.0, 15500.0, 21000.0, 21500.0])
         assert s.read("constant_kd") == [1500.0]
         assert s.read("k0") == [15000.0, 15500.0, 21000.0, 21500.0]
-        for region in range(L.REGION_MEAS):  # BUILD_CHECKSUM = CRC of the uploaded bytes, whole regions
-            addr, n = L.region_address(region), L.region_length(region)
+        for region in range(layout.REGION_MEAS):  # BUILD_CHECKSUM = CRC of the uploaded bytes, whole regions
+            addr, n = layout.region_address(region), layout.region_length(region)
             assert s.checksum(addr, n) == crc_check(s.upload(addr, n), "XCP_CRC_16_CITT")
         s.store()
         image = (tmp_path / "nvm.bin").read_bytes()  # the emulated NVM: the working page, CAL region first
-        off = L.characteristic("constant_kd").offset
+        off = layout.characteristic("constant_kd").offset
         assert struct.unpack_from("<i", image, off)[0] == 1500 * 2**14
-        assert len(image) == sum(L.region_length(r) for r in range(L.REGION_MEAS))
+        assert len(image) == sum(layout.region_length(r) for r in range(layout.REGION_MEAS))
         s.revert()
         assert s.read("constant_kd") == [1200.0]
     assert rig.xcp.counters()["xcp_writes_committed"] == 2
@@ -132,36 +132,36 @@ def test_wrong_key_closes_the_session_and_locks_out_seeds(rig: Rig) -> None:
 
 
 def test_refused_writes_change_nothing(rig: Rig) -> None:
-    kd = L.characteristic("constant_kd")
+    kd = layout.characteristic("constant_kd")
     with rig.session() as s:
-        before = s.upload(L.region_address(0), L.region_length(0))
-        curve_before = s.upload(L.FAM_KD_ADDRESS, 1028)
+        before = s.upload(layout.region_address(0), layout.region_length(0))
+        curve_before = s.upload(layout.FAM_KD_ADDRESS, 1028)
         with pytest.raises(XcpError, match="ERR_OUT_OF_RANGE"):  # beyond the A2L limit (20000 N s/m)
             s.download(kd.address, struct.pack("<i", 20001 * 2**14))
         with pytest.raises(XcpError, match="ERR_OUT_OF_RANGE"):  # force limit above the DBC's 4000 N
-            s.download(L.characteristic("force_limit").address, struct.pack("<i", 4001 * 2**16))
+            s.download(layout.characteristic("force_limit").address, struct.pack("<i", 4001 * 2**16))
         with pytest.raises(XcpError, match="ERR_OUT_OF_RANGE"):  # not whole newtons
-            s.download(L.characteristic("force_limit").address, struct.pack("<i", 2000 * 2**16 + 1))
+            s.download(layout.characteristic("force_limit").address, struct.pack("<i", 2000 * 2**16 + 1))
         with pytest.raises(XcpError, match="ERR_OUT_OF_RANGE"):  # half a value while the law runs on it
             s.download(kd.address, b"\x00\x00")
         with pytest.raises(XcpError, match="ERR_WRITE_PROTECTED"):  # derived constant
-            s.download(L.characteristic("beta").address, struct.pack("<i", 1))
+            s.download(layout.characteristic("beta").address, struct.pack("<i", 1))
         with pytest.raises(XcpError, match="ERR_WRITE_PROTECTED"):  # a FAM curve while the law uses it
-            s.download(L.FAM_KD_ADDRESS, struct.pack("<i", 1000 * 2**14))
+            s.download(layout.FAM_KD_ADDRESS, struct.pack("<i", 1000 * 2**14))
         with pytest.raises(XcpError, match="ERR_ACCESS_DENIED"):  # outside the map
             s.download(0x0003_0000, b"\x01")
         with pytest.raises(XcpError, match="ERR_WRITE_PROTECTED"):  # measurements are read-only
-            s.download(L.MEAS_ADDRESS, b"\x01")
+            s.download(layout.MEAS_ADDRESS, b"\x01")
         # an inconsistent working page is refused at the switch back: the law stays on the reference page
         s.set_ecu_page(1)
-        s.download(L.FAM_KD_ADDRESS + 2, b"\xff\x7f")  # offline: bytes allowed, now kd[0] is out of limits
+        s.download(layout.FAM_KD_ADDRESS + 2, b"\xff\x7f")  # offline: bytes allowed, now kd[0] is out of limits
         with pytest.raises(XcpError, match="ERR_PAGE_NOT_VALID"):
             s.set_ecu_page(0)
         assert s.master.getCalPage(0x01, 0) == 1
-        s.download(L.FAM_KD_ADDRESS, curve_before[:4])
+        s.download(layout.FAM_KD_ADDRESS, curve_before[:4])
         s.set_ecu_page(0)
-        assert s.upload(L.region_address(0), L.region_length(0)) == before
-        assert s.upload(L.FAM_KD_ADDRESS, 1028) == curve_before
+        assert s.upload(layout.region_address(0), layout.region_length(0)) == before
+        assert s.upload(layout.FAM_KD_ADDRESS, 1028) == curve_before
     c = rig.xcp.counters()
     assert c["writes_out_of_limits"] == 3 and c["writes_misaligned"] == 1 and c["writes_curve_live"] == 1
     assert c["page_switch_refused"] == 1

@@ -20,7 +20,7 @@ from frac.codegen import REPO_ROOT
 from frac.codegen.calibration_header import law_constants
 from frac.codegen.fam_tables import FAM_POINTS, fam_tables
 from frac.corners import CORNERS
-from frac.xcp import layout as L
+from frac.xcp import layout
 
 OUT_DIR = REPO_ROOT / "firmware" / "generated"
 A2L_NAME = "frac_ecu.a2l"
@@ -55,11 +55,11 @@ def _compu_method(name: str, factor: float, unit: str, offset: float = 0.0) -> l
 def _defaults(cal: Calibration) -> dict[str, str]:
     out: dict[str, str] = {}
     for name, value in law_constants(cal).as_dict().items():
-        c = L.characteristic(name)
+        c = layout.characteristic(name)
         vals = value if isinstance(value, tuple) else (value,)
         out[name] = ", ".join(f"{v / 2**c.frac_bits:.9g}" for v in vals)
     tables = fam_tables(cal)
-    out["fam_lambda"] = f"{tables.lambda_q24[0] / 2**L.characteristic('fam_lambda').frac_bits:.6g} at z = -1 .. "
+    out["fam_lambda"] = f"{tables.lambda_q24[0] / 2 ** layout.characteristic('fam_lambda').frac_bits:.6g} at z = -1 .. "
     out["fam_lambda"] += f"{tables.lambda_q24[FAM_POINTS // 2] / 2**24:.6g} at z = 0"
     out["fam_kd"] = f"{tables.kd_q14[0] / 2**14:.6g} at z = -1 .. {tables.kd_q14[FAM_POINTS // 2] / 2**14:.6g} at z = 0"
     return out
@@ -110,9 +110,9 @@ def render(cal: Calibration) -> str:
     defaults = _defaults(cal)
 
     methods: dict[str, tuple[float, str]] = {}
-    for c in L.CHARACTERISTICS:
+    for c in layout.CHARACTERISTICS:
         methods.setdefault(_cm_name(c.frac_bits, 1.0, c.unit), (2.0**-c.frac_bits, c.unit))
-    for s in L.signals():
+    for s in layout.signals():
         methods.setdefault(_cm_name(0, s.factor, s.unit), (s.factor, s.unit))
     methods["CM_FAM_Z"] = (2.0 / (FAM_POINTS - 1), "")  # z_k = -1 + k/128: raw axis index k, offset -1
 
@@ -122,7 +122,7 @@ def render(cal: Calibration) -> str:
         "ASAP2_VERSION 1 71",
         '/begin PROJECT FRAC "FRAC active-suspension controller"',
         '  /begin HEADER "FRAC ECU, XCP on CAN FD" VERSION "1"',
-        '    PROJECT_NO FRAC',
+        "    PROJECT_NO FRAC",
         "  /end HEADER",
         '  /begin MODULE FRAC_ECU "the ECU application with its XCP slave (docs/xcp.md)"',
         '    /begin MOD_COMMON ""',
@@ -132,12 +132,12 @@ def render(cal: Calibration) -> str:
         '    /begin MOD_PAR ""',
         "      NO_OF_INTERFACES 1",
     ]
-    for region, name in enumerate(L.REGION_NAMES):
-        kind = "VARIABLES" if region == L.REGION_MEAS else "DATA"
-        mem = "RAM" if region == L.REGION_MEAS else "FLASH"
+    for region, name in enumerate(layout.REGION_NAMES):
+        kind = "VARIABLES" if region == layout.REGION_MEAS else "DATA"
+        mem = "RAM" if region == layout.REGION_MEAS else "FLASH"
         out += [
             f'      /begin MEMORY_SEGMENT {name} "{name.lower()} region of the XCP map" {kind} {mem} INTERN',
-            f"        0x{L.region_address(region):X} {L.region_length(region)} -1 -1 -1 -1 -1",
+            f"        0x{layout.region_address(region):X} {layout.region_length(region)} -1 -1 -1 -1 -1",
             "      /end MEMORY_SEGMENT",
         ]
     out += ["    /end MOD_PAR"]
@@ -145,9 +145,13 @@ def render(cal: Calibration) -> str:
     for name, (factor, unit) in sorted(methods.items()):
         out += _compu_method(name, factor, unit, -1.0 if name == "CM_FAM_Z" else 0.0)
     for dt in ("SLONG", "A_INT64"):
-        out += [f"    /begin RECORD_LAYOUT RL_{dt}", f"      FNC_VALUES 1 {dt} ROW_DIR DIRECT", "    /end RECORD_LAYOUT"]
+        out += [
+            f"    /begin RECORD_LAYOUT RL_{dt}",
+            f"      FNC_VALUES 1 {dt} ROW_DIR DIRECT",
+            "    /end RECORD_LAYOUT",
+        ]
 
-    for c in L.CHARACTERISTICS:
+    for c in layout.CHARACTERISTICS:
         cm = _cm_name(c.frac_bits, 1.0, c.unit)
         lo, hi = c.raw_min / 2**c.frac_bits, c.raw_max / 2**c.frac_bits
         desc = f"{c.description}; default {defaults[c.name]}"
@@ -167,9 +171,9 @@ def render(cal: Calibration) -> str:
         out += [f"      PHYS_UNIT {_q(c.unit)}" if c.unit else "", "    /end CHARACTERISTIC"]
     out = [line for line in out if line]
 
-    for s in L.signals():
-        size = L.TYPES[s.datatype][1]
-        signed = L.TYPES[s.datatype][2]
+    for s in layout.signals():
+        size = layout.TYPES[s.datatype][1]
+        signed = layout.TYPES[s.datatype][2]
         raw_lo, raw_hi = (-(1 << (8 * size - 1)), (1 << (8 * size - 1)) - 1) if signed else (0, (1 << (8 * size)) - 1)
         lo, hi = sorted((raw_lo * s.factor, raw_hi * s.factor))
         out += [
@@ -180,7 +184,7 @@ def render(cal: Calibration) -> str:
             "    /end MEASUREMENT",
         ]
     out = [line for line in out if line]
-    per_corner = [s.name for s in L.signals()]
+    per_corner = [s.name for s in layout.signals()]
     out += [
         '    /begin GROUP FRAC_CORNERS "per-corner measurements of the law" ROOT',
         "      /begin REF_MEASUREMENT",
@@ -189,7 +193,7 @@ def render(cal: Calibration) -> str:
         "    /end GROUP",
         '    /begin GROUP FRAC_PARAMETERS "the law\'s calibration page" ROOT',
         "      /begin REF_CHARACTERISTIC",
-        *[f"        {c.name}" for c in L.CHARACTERISTICS],
+        *[f"        {c.name}" for c in layout.CHARACTERISTICS],
         "      /end REF_CHARACTERISTIC",
         "    /end GROUP",
         "  /end MODULE",

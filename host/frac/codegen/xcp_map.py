@@ -13,7 +13,7 @@ from pathlib import Path
 
 from frac.codegen import REPO_ROOT
 from frac.codegen.fam_tables import FAM_POINTS
-from frac.xcp import layout as L
+from frac.xcp import layout
 
 GENERATOR = "python -m frac.codegen"
 OUT_DIR = REPO_ROOT / "firmware" / "generated"
@@ -51,26 +51,26 @@ def render_header() -> str:
         'extern "C" {',
         "#endif",
         "",
-        f"/** XCP address of byte 0 of frac_params (the map starts at offset {L.CAL_FIRST}, its first law constant). */",
-        f"#define FRAC_XCP_MAP_CAL_ADDRESS 0x{L.CAL_ADDRESS:08X}u",
-        f"#define FRAC_XCP_MAP_CAL_FIRST {L.CAL_FIRST}u /**< first mapped byte of frac_params */",
-        f"#define FRAC_XCP_MAP_CAL_END {L.CAL_END}u  /**< one past the last mapped byte (the table pointers stay out) */",
-        f"#define FRAC_XCP_MAP_FAM_LAMBDA_ADDRESS 0x{L.FAM_LAMBDA_ADDRESS:08X}u /**< lambda(z) curve, {FAM_POINTS} x int32 */",
-        f"#define FRAC_XCP_MAP_FAM_KD_ADDRESS 0x{L.FAM_KD_ADDRESS:08X}u     /**< K_D(z) curve, {FAM_POINTS} x int32 */",
-        f"#define FRAC_XCP_MAP_MEAS_ADDRESS 0x{L.MEAS_ADDRESS:08X}u       /**< frac_xcp_meas */",
+        f"/** XCP address of byte 0 of frac_params (the map starts at offset {layout.CAL_FIRST}, its first law constant). */",  # noqa: E501
+        f"#define FRAC_XCP_MAP_CAL_ADDRESS 0x{layout.CAL_ADDRESS:08X}u",
+        f"#define FRAC_XCP_MAP_CAL_FIRST {layout.CAL_FIRST}u /**< first mapped byte of frac_params */",
+        f"#define FRAC_XCP_MAP_CAL_END {layout.CAL_END}u  /**< one past the last mapped byte (the table pointers stay out) */",  # noqa: E501
+        f"#define FRAC_XCP_MAP_FAM_LAMBDA_ADDRESS 0x{layout.FAM_LAMBDA_ADDRESS:08X}u /**< lambda(z) curve, {FAM_POINTS} x int32 */",  # noqa: E501
+        f"#define FRAC_XCP_MAP_FAM_KD_ADDRESS 0x{layout.FAM_KD_ADDRESS:08X}u     /**< K_D(z) curve, {FAM_POINTS} x int32 */",  # noqa: E501
+        f"#define FRAC_XCP_MAP_MEAS_ADDRESS 0x{layout.MEAS_ADDRESS:08X}u       /**< frac_xcp_meas */",
         "",
         "/** Region indices of the map (frac_xcp_region table order). */",
     ]
-    for i, name in enumerate(L.REGION_NAMES):
+    for i, name in enumerate(layout.REGION_NAMES):
         lines.append(f"#define FRAC_XCP_REGION_{name} {i}u")
     lines += [
-        f"#define FRAC_XCP_REGION_COUNT {len(L.REGION_NAMES)}u",
+        f"#define FRAC_XCP_REGION_COUNT {len(layout.REGION_NAMES)}u",
         "",
-        "/** The measurement snapshot, filled after every control step (DAQ samples it). Per corner: FL, FR, RL, RR. */",
+        "/** The measurement snapshot, filled after every control step (DAQ samples it). Per corner: FL, FR, RL, RR. */",  # noqa: E501
         "typedef struct {",
     ]
-    for m in L.MEASUREMENTS:
-        ctype = L.TYPES[m.datatype][0]
+    for m in layout.MEASUREMENTS:
+        ctype = layout.TYPES[m.datatype][0]
         dim = f"[{m.count}]" if m.count > 1 else ""
         scale = f"raw / 2^{m.frac_bits}" if m.frac_bits else f"raw x {m.factor:g}"
         unit = f" {m.unit}" if m.unit else ""
@@ -80,7 +80,7 @@ def render_header() -> str:
         "",
         "/** frac_xcp_char.flags */",
         "#define FRAC_XCP_CHAR_WRITABLE 0x01u       /**< a tool may write it (else ERR_WRITE_PROTECTED) */",
-        "#define FRAC_XCP_CHAR_CURVE 0x02u          /**< a FAM curve: written only while the law runs on the reference page */",
+        "#define FRAC_XCP_CHAR_CURVE 0x02u          /**< a FAM curve: written only while the law runs on the reference page */",  # noqa: E501
         "#define FRAC_XCP_CHAR_GE_RHO_HAT_0 0x04u   /**< also >= rho_hat_initial (frac_params_check) */",
         "",
         "/** One characteristic: `count` elements of `size` bytes at `offset` in region `region`. */",
@@ -96,7 +96,7 @@ def render_header() -> str:
         "    int64_t quantum;  /**< every element is a multiple of it (force_limit: 1 N = 65536) */",
         "} frac_xcp_char;",
         "",
-        f"#define FRAC_XCP_CHAR_COUNT {len(L.CHARACTERISTICS)}u",
+        f"#define FRAC_XCP_CHAR_COUNT {len(layout.CHARACTERISTICS)}u",
         "/** Every characteristic of the map, in address order. */",
         "extern const frac_xcp_char frac_xcp_chars[FRAC_XCP_CHAR_COUNT];",
         "",
@@ -122,23 +122,23 @@ def render_source() -> str:
         "",
         "/* The A2L's addresses are offsetof(frac_params, field) on this target too. */",
     ]
-    for c in L.CHARACTERISTICS:
-        if c.region == L.REGION_CAL:
+    for c in layout.CHARACTERISTICS:
+        if c.region == layout.REGION_CAL:
             lines.append(
-                f"FRAC_STATIC_ASSERT(offsetof(frac_params, {c.name}) == {c.offset + L.CAL_FIRST}u, a2l_offset_{c.name});"
+                f"FRAC_STATIC_ASSERT(offsetof(frac_params, {c.name}) == {c.offset + layout.CAL_FIRST}u, a2l_offset_{c.name});"  # noqa: E501
             )
-    offsets = L.measurement_offsets()
-    for m in L.MEASUREMENTS:
+    offsets = layout.measurement_offsets()
+    for m in layout.MEASUREMENTS:
         lines.append(
             f"FRAC_STATIC_ASSERT(offsetof(frac_xcp_meas, {m.field}) == {offsets[m.field]}u, a2l_meas_{m.field});"
         )
     lines += [
-        f"FRAC_STATIC_ASSERT(sizeof(frac_xcp_meas) == {L.MEAS_SIZE}u, a2l_meas_size);",
+        f"FRAC_STATIC_ASSERT(sizeof(frac_xcp_meas) == {layout.MEAS_SIZE}u, a2l_meas_size);",
         f"FRAC_STATIC_ASSERT(FRAC_FAM_POINTS == {FAM_POINTS}u, a2l_curve_points);",
         "",
         "const frac_xcp_char frac_xcp_chars[FRAC_XCP_CHAR_COUNT] = {",
     ]
-    for c in L.CHARACTERISTICS:
+    for c in layout.CHARACTERISTICS:
         flags = []
         if c.writable:
             flags.append("FRAC_XCP_CHAR_WRITABLE")
@@ -148,7 +148,7 @@ def render_source() -> str:
             flags.append("FRAC_XCP_CHAR_GE_RHO_HAT_0")
         flag_text = " | ".join(flags) if flags else "0u"
         lines.append(
-            f"    {{ {c.offset}u, {c.count}u, FRAC_XCP_REGION_{L.REGION_NAMES[c.region]}, {c.size}u, {flag_text}, 0u, "
+            f"    {{ {c.offset}u, {c.count}u, FRAC_XCP_REGION_{layout.REGION_NAMES[c.region]}, {c.size}u, {flag_text}, 0u, "  # noqa: E501
             f"{_c_int(c.raw_min, c.datatype)}, {_c_int(c.raw_max, c.datatype)}, {_c_int(c.quantum, c.datatype)} }}, "
             f"/* {c.name} */"
         )

@@ -19,7 +19,7 @@ import can
 
 from frac.sil.ecu import MAX_PAYLOAD, InProcessEcu, InProcessEcuError, message_from_wire, wire_flags
 from frac.sil.library import CSignatures, declare_functions
-from frac.xcp import layout as L
+from frac.xcp import layout
 
 ABI_VERSION = 1
 KEY_BYTES = 16
@@ -105,8 +105,8 @@ class InProcessXcp:
     def working_page(self) -> bytes:
         """The calibration working page as the NVM image holds it: the CAL, FAM_LAMBDA, FAM_KD regions back to back."""
         out = b""
-        for region in (L.REGION_CAL, L.REGION_FAM_LAMBDA, L.REGION_FAM_KD):
-            buf = (ctypes.c_uint8 * L.region_length(region))()
+        for region in (layout.REGION_CAL, layout.REGION_FAM_LAMBDA, layout.REGION_FAM_KD):
+            buf = (ctypes.c_uint8 * layout.region_length(region))()
             n = int(self._c.frac_sil_xcp_page_region(self._ptr, region, buf, len(buf)))
             out += bytes(buf[:n])
         return out

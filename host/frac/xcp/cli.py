@@ -15,7 +15,7 @@ import time
 from pathlib import Path
 from typing import Any
 
-from frac.xcp import layout as L
+from frac.xcp import layout
 
 DESCRIPTION = __doc__.split("\n\n", 1)[1].replace("\n", " ")
 EPILOG = """examples:
@@ -35,8 +35,11 @@ def add_parser(subparsers: Any) -> argparse.ArgumentParser:
                               formatter_class=argparse.RawDescriptionHelpFormatter)  # fmt: skip
     p.add_argument("--interface", default="socketcan", help="python-can interface of the adapter (default socketcan)")
     p.add_argument("--channel", default="vcan0", help="CAN FD channel (default vcan0)")
-    p.add_argument("--in-process", action="store_true",
-                   help="an in-process ECU on python-can's virtual bus instead of --interface/--channel")
+    p.add_argument(
+        "--in-process",
+        action="store_true",
+        help="an in-process ECU on python-can's virtual bus instead of --interface/--channel",
+    )
     p.add_argument("--key-file", type=Path, metavar="FILE", help="calibration key file (32 hex digits)")
     p.add_argument("--timeout", type=float, default=1.0, metavar="S", help="XCP response timeout, s")
     sub = p.add_subparsers(dest="xcp_command", metavar="ACTION")
@@ -72,12 +75,12 @@ def _values(text: str) -> list[float]:
 
 def _list() -> int:
     print("characteristics (calibration page; RO = read-only):")
-    for c in L.CHARACTERISTICS:
+    for c in layout.CHARACTERISTICS:
         lo, hi = c.raw_min / 2**c.frac_bits, c.raw_max / 2**c.frac_bits
         flag = "RW" if c.writable else "RO"
         print(f"  {c.name:<16} {flag} 0x{c.address:05X} x{c.count:<3} [{lo:g}, {hi:g}] {c.unit:<6} {c.description}")
     print("measurements (DAQ event control_step, 1 ms):")
-    for s in L.signals():
+    for s in layout.signals():
         print(f"  {s.name:<20} 0x{s.address:05X} {s.datatype:<6} {s.unit:<5} {s.description}")
     return 0
 
@@ -131,7 +134,7 @@ def _start_in_process(key: bytes) -> tuple[Any, Any, Any]:
     return node, can.Bus(interface="virtual", channel=channel, fd=True), ecu_bus
 
 
-def _action(args: argparse.Namespace, xcp: Any, signals: list[L.Signal]) -> int:
+def _action(args: argparse.Namespace, xcp: Any, signals: list[layout.Signal]) -> int:
     from frac.xcp.client import XcpError, decode
 
     cmd = args.xcp_command
@@ -145,16 +148,16 @@ def _action(args: argparse.Namespace, xcp: Any, signals: list[L.Signal]) -> int:
         return 0
     if cmd == "read":
         values = xcp.read(args.name)
-        c = L.characteristic(args.name)
-        shown = values if len(values) <= 8 else values[:4] + ["..."] + values[-2:]
+        c = layout.characteristic(args.name)
+        shown = values if len(values) <= 8 else [*values[:4], "...", *values[-2:]]
         print(f"{c.name} = {', '.join(v if isinstance(v, str) else f'{v:.9g}' for v in shown)} {c.unit}".rstrip())
         return 0
     if cmd == "write":
-        c = L.characteristic(args.name) if args.name in {x.name for x in L.CHARACTERISTICS} else None
         xcp.write(args.name, _values(args.values))
         back = xcp.read(args.name)
+        unit = layout.characteristic(args.name).unit
         print(f"{args.name} = {', '.join(f'{v:.9g}' for v in back[:8])}{' ...' if len(back) > 8 else ''} "
-              f"{c.unit if c else ''}".rstrip())  # fmt: skip
+              f"{unit}".rstrip())  # fmt: skip
         if args.store:
             xcp.store()
             print("working page stored (STORE_CAL_REQ done)")
@@ -166,7 +169,7 @@ def _action(args: argparse.Namespace, xcp: Any, signals: list[L.Signal]) -> int:
     if cmd == "checksum":
         from pyxcp.checksum import check
 
-        c = L.characteristic(args.name)
+        c = layout.characteristic(args.name)
         data = xcp.upload(c.address, c.size * c.count)
         crc = xcp.checksum(c.address, c.size * c.count)
         ok = check(data, "XCP_CRC_16_CITT") == crc
@@ -190,7 +193,7 @@ def _action(args: argparse.Namespace, xcp: Any, signals: list[L.Signal]) -> int:
         for s, v in zip(rec.signals, rec.values[-1], strict=True):
             print(f"  {s.name:<20} {v:14.6g} {s.unit}")
     print(f"{len(rec.timestamps_us)} samples of {len(signals)} signals"
-          + ("" if len(rec.timestamps_us) else " (no control step ran: is the car sending sensor frames?)"))  # fmt: skip
+          + ("" if len(rec.timestamps_us) else " (no control step ran: no sensor frames?)"))  # fmt: skip
     if args.out is not None:
         from frac.xcp.record import write_recording
 

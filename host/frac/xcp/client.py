@@ -10,6 +10,7 @@ seeds kept at 16 bytes. Every failure is an :class:`XcpError`.
 
 from __future__ import annotations
 
+import contextlib
 import logging
 import os
 import struct
@@ -17,14 +18,14 @@ import threading
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any
+from typing import Any, Literal
 
 import can
 import numpy as np
 from cryptography.hazmat.primitives.ciphers import algorithms
 from cryptography.hazmat.primitives.cmac import CMAC
 
-from frac.xcp import layout as L
+from frac.xcp import layout
 from frac.xcp.frames import xcp_ids
 
 KEY_ENV_VAR = "FRAC_XCP_KEY"
@@ -72,7 +73,7 @@ def load_key(path: Path | None) -> bytes:
     raise XcpError(f"no calibration key: pass --key-file or set {KEY_ENV_VAR} (32 hex digits)")
 
 
-def encode(c: L.Characteristic, values: Sequence[float]) -> bytes:
+def encode(c: layout.Characteristic, values: Sequence[float]) -> bytes:
     """Physical values -> the characteristic's bytes; XcpError naming the element outside the A2L limits."""
     if len(values) != c.count:
         raise XcpError(f"{c.name} has {c.count} element(s), got {len(values)} value(s)")
@@ -88,7 +89,7 @@ def encode(c: L.Characteristic, values: Sequence[float]) -> bytes:
     return out
 
 
-def decode(c: L.Characteristic, data: bytes) -> list[float]:
+def decode(c: layout.Characteristic, data: bytes) -> list[float]:
     fmt = _STRUCT[c.datatype]
     return [struct.unpack_from(fmt, data, i * c.size)[0] / 2**c.frac_bits for i in range(c.count)]
 
@@ -113,7 +114,7 @@ def _one_line(exc: BaseException) -> str:
 class DaqRecording:
     """Samples of one DAQ list: ECU timestamps (µs) and one column per signal (physical units)."""
 
-    signals: list[L.Signal]
+    signals: list[layout.Signal]
     timestamps_us: np.ndarray
     values: np.ndarray  # (n, len(signals)) float64
     raw: np.ndarray = field(repr=False, default_factory=lambda: np.zeros((0, 0), dtype=np.int64))
@@ -145,15 +146,15 @@ class XcpSession:
         })  # fmt: skip
         for name in ("pyxcp", "pyxcp.master", "pyxcp.transport"):
             logging.getLogger(name).setLevel(logging.ERROR)
-        with _pyxcp_errors("opening the XCP transport"):
+        with _PyxcpErrors("opening the XCP transport"):
             self.master = Master("can", config=app, policy=self._policy,
                                  transport_layer_interface=self.target.bus)  # fmt: skip
             self.master.__enter__()
         try:
-            with _pyxcp_errors("CONNECT"):
+            with _PyxcpErrors("CONNECT"):
                 self.master.connect()
                 self.master.getCommModeInfo()  # pyxcp's push() needs the block-mode properties it reads
-            with _pyxcp_errors("unlocking (GET_SEED/UNLOCK)"):
+            with _PyxcpErrors("unlocking (GET_SEED/UNLOCK)"):
                 self.master.cond_unlock()
         except XcpError:
             self.close(disconnect=False)  # a wrong key already closed the session (ASAM): nothing would answer
@@ -166,30 +167,26 @@ class XcpSession:
     def close(self, disconnect: bool = True) -> None:
         if self.master is None:
             return
-        try:
+        with contextlib.suppress(BaseException):  # the session is going anyway
             if disconnect:
                 self.master.disconnect()
-        except BaseException:  # noqa: BLE001 - the session is going anyway
-            pass
-        try:
+        with contextlib.suppress(BaseException):
             self.master.__exit__(None, None, None)
-        except BaseException:  # noqa: BLE001
-            pass
         self.master = None
 
     # ------------------------------------------------------------------ memory
     def upload(self, address: int, length: int) -> bytes:
-        with _pyxcp_errors(f"reading {length} B at 0x{address:X}"):
+        with _PyxcpErrors(f"reading {length} B at 0x{address:X}"):
             self.master.setMta(address)
             return bytes(self.master.fetch(length))
 
     def download(self, address: int, data: bytes) -> None:
-        with _pyxcp_errors(f"writing {len(data)} B at 0x{address:X}"):
+        with _PyxcpErrors(f"writing {len(data)} B at 0x{address:X}"):
             self.master.push(address, 0, data)  # consecutive DOWNLOADs of MAX_CTO - 2 bytes (no block mode)
 
     def checksum(self, address: int, length: int) -> int:
         """BUILD_CHECKSUM (XCP_CRC_16_CITT) of ``length`` bytes at ``address``."""
-        with _pyxcp_errors(f"BUILD_CHECKSUM of {length} B at 0x{address:X}"):
+        with _PyxcpErrors(f"BUILD_CHECKSUM of {length} B at 0x{address:X}"):
             self.master.setMta(address)
             return int(self.master.buildChecksum(length).checksum)
 
@@ -216,19 +213,19 @@ class XcpSession:
         self.set_ecu_page(PAGE_WORKING)  # the ECU validates the whole working page before it switches
 
     def set_ecu_page(self, page: int) -> None:
-        with _pyxcp_errors(f"SET_CAL_PAGE (ECU -> page {page})"):
+        with _PyxcpErrors(f"SET_CAL_PAGE (ECU -> page {page})"):
             self.master.setCalPage(SET_CAL_PAGE_ECU, 0, page)
 
     def revert(self) -> None:
         """COPY_CAL_PAGE reference -> working: every characteristic back to the flash values, at one step boundary."""
-        with _pyxcp_errors("COPY_CAL_PAGE"):
+        with _PyxcpErrors("COPY_CAL_PAGE"):
             self.master.copyCalPage(0, PAGE_REFERENCE, 0, PAGE_WORKING)
 
     def store(self, timeout_s: float = 5.0) -> None:
         """SET_REQUEST STORE_CAL_REQ, then wait until the ECU reports the page written to NVM."""
         import time
 
-        with _pyxcp_errors("SET_REQUEST STORE_CAL_REQ"):
+        with _PyxcpErrors("SET_REQUEST STORE_CAL_REQ"):
             self.master.setRequest(0x01, 0)
             deadline = time.monotonic() + timeout_s
             while self.master.getStatus().sessionStatus.storeCalRequest:
@@ -237,7 +234,7 @@ class XcpSession:
                 time.sleep(0.01)
 
     # ------------------------------------------------------------------ DAQ
-    def start_daq(self, signals: Sequence[L.Signal], prescaler: int = 1) -> Callable[[], DaqRecording]:
+    def start_daq(self, signals: Sequence[layout.Signal], prescaler: int = 1) -> Callable[[], DaqRecording]:
         """Start one DAQ list on the control-step event; returns ``stop()`` that ends it and gives the samples."""
         from pyxcp.daq_stim import DaqList
 
@@ -250,12 +247,12 @@ class XcpSession:
         collector = _Collector([daq])
         collector.xcp_master = self.master
         self.master.transport.policy = collector
-        with _pyxcp_errors("setting up DAQ"):
+        with _PyxcpErrors("setting up DAQ"):
             collector.setup()
             collector.start()
 
         def stop() -> DaqRecording:
-            with _pyxcp_errors("stopping DAQ"):
+            with _PyxcpErrors("stopping DAQ"):
                 collector.stop()
             return collector.recording(list(signals))
 
@@ -285,7 +282,7 @@ class _Collector:
                 with self.lock:
                     self.rows.append((int(timestamp1), list(payload)))
 
-            def recording(self, signals: list[L.Signal]) -> DaqRecording:
+            def recording(self, signals: list[layout.Signal]) -> DaqRecording:
                 with self.lock:
                     rows = list(self.rows)
                 ts = np.array([r[0] for r in rows], dtype=np.int64) // 1000  # pyxcp gives ns
@@ -298,22 +295,22 @@ class _Collector:
         return Collector(daq_lists)
 
 
-def _characteristic(name: str) -> L.Characteristic:
+def _characteristic(name: str) -> layout.Characteristic:
     try:
-        return L.characteristic(name)
+        return layout.characteristic(name)
     except KeyError:
-        known = ", ".join(c.name for c in L.CHARACTERISTICS if c.writable)
+        known = ", ".join(c.name for c in layout.CHARACTERISTICS if c.writable)
         raise XcpError(f"no characteristic {name!r} in the A2L (writable ones: {known})") from None
 
 
-def signal_by_name(name: str) -> L.Signal:
-    for s in L.signals():
+def signal_by_name(name: str) -> layout.Signal:
+    for s in layout.signals():
         if s.name == name:
             return s
     raise XcpError(f"no measurement {name!r} in the A2L (e.g. sigma_FL, kd_RR, force_cmd_FL, cycle_counter)")
 
 
-class _pyxcp_errors:
+class _PyxcpErrors:
     """Turn whatever pyxcp raises (XcpResponseError, XcpTimeoutError, SystemExit, can errors) into one XcpError."""
 
     def __init__(self, what: str) -> None:
@@ -322,7 +319,7 @@ class _pyxcp_errors:
     def __enter__(self) -> None:
         return None
 
-    def __exit__(self, et: type[BaseException] | None, exc: BaseException | None, tb: object) -> bool:
+    def __exit__(self, et: type[BaseException] | None, exc: BaseException | None, tb: object) -> Literal[False]:
         if exc is None or isinstance(exc, (XcpError, KeyboardInterrupt)):
             return False
         raise XcpError(f"{self.what}: {_one_line(exc)}") from None

@@ -16,19 +16,20 @@ from __future__ import annotations
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any
+from typing import Any, cast
 
 import can
 
 from frac.hil.errors import HilError
 from frac.hil.inprocess_ecu import InProcessEcuNode
 from frac.sil.xcp import InProcessXcp
-from frac.xcp import layout as L
+from frac.xcp import layout
 from frac.xcp.client import DaqRecording, XcpError, XcpSession, XcpTarget
 
 #: what --xcp-log records by default: the law's per-corner diagnostics and the step counter
-DEFAULT_SIGNALS = ("cycle_counter",) + tuple(
-    f"{field}_{corner}" for field in ("sigma", "lambda", "kd", "rho_hat", "force_cmd") for corner in ("FL", "FR", "RL", "RR")
+DEFAULT_SIGNALS = (
+    "cycle_counter",
+    *(f"{f}_{c}" for f in ("sigma", "lambda", "kd", "rho_hat", "force_cmd") for c in ("FL", "FR", "RL", "RR")),
 )
 
 Action = Callable[[XcpSession], None]
@@ -51,8 +52,7 @@ class XcpAttachment:
     errors: list[str] = field(default_factory=list)
 
     def _serving(self) -> Any:
-        node = self._node
-        assert node is not None
+        node = cast(InProcessEcuNode, self._node)
 
         class Serving:
             def __enter__(self) -> None:
@@ -112,7 +112,7 @@ class XcpAttachment:
             self.attached = False
 
 
-def signal_list(names: Sequence[str]) -> list[L.Signal]:
+def signal_list(names: Sequence[str]) -> list[layout.Signal]:
     from frac.xcp.client import signal_by_name
 
     return [signal_by_name(n) for n in names]

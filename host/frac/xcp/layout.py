@@ -139,14 +139,15 @@ FAM_LAMBDA_LIMITS = (0.0, 100.0)  # 1/s
 FAM_KD_LIMITS = (0.0, 20000.0)  # N s/m
 
 #: frac_params fields that are in the map: the law constants (not the version, not the table pointers)
-_MAPPED = [name for name, _ in FracParams._fields_ if name not in ("version", "fam_lambda", "fam_kd")]
+_MAPPED = [f[0] for f in FracParams._fields_ if f[0] not in ("version", "fam_lambda", "fam_kd")]
 CAL_FIRST = getattr(FracParams, _MAPPED[0]).offset
 CAL_END = getattr(FracParams, _MAPPED[-1]).offset + getattr(FracParams, _MAPPED[-1]).size
 
 
 def _params_characteristics() -> list[Characteristic]:
     out = []
-    for name, ctype in FracParams._fields_:
+    for entry in FracParams._fields_:
+        name, ctype = entry[0], entry[1]
         if name not in _MAPPED:
             continue
         field = getattr(FracParams, name)
@@ -172,7 +173,7 @@ def _params_characteristics() -> list[Characteristic]:
 CHARACTERISTICS: tuple[Characteristic, ...] = (
     *_params_characteristics(),
     Characteristic("fam_lambda", REGION_FAM_LAMBDA, 0, "SLONG", FAM_POINTS, LAMBDA_BITS, "1/s",
-                   "lambda(z) of the fuzzy schedule at z_k = -1 + k/128 (Table 1 FAM, Q8.24)", True, *FAM_LAMBDA_LIMITS),
+                   "lambda(z) of the fuzzy schedule at z_k = -1 + k/128 (Table 1, Q8.24)", True, *FAM_LAMBDA_LIMITS),
     Characteristic("fam_kd", REGION_FAM_KD, 0, "SLONG", FAM_POINTS, KD_BITS, "N s/m",
                    "K_D(z) of the fuzzy schedule at z_k = -1 + k/128 (Table 1 FAM, Q18.14)", True, *FAM_KD_LIMITS),
 )  # fmt: skip
