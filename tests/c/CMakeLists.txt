@@ -127,6 +127,8 @@ include(${PROJECT_SOURCE_DIR}/tests/c/codec.cmake OPTIONAL)
 if(FRAC_HOST_TESTS)
     frac_add_cmocka_test(test_xcp SOURCES test_xcp.c)
     frac_add_cmocka_test(test_xcp_fuzz SOURCES test_xcp_fuzz.c)
+    # the ECU's XCP binding (frac_ecu_xcp.c) on the real application: write timing, seed & key, fuzzed packets
+    frac_add_cmocka_test(test_ecu_xcp SOURCES test_ecu_xcp.c)
     # the libFuzzer target (tests/fuzz/fuzz_xcp.c) compiled with the project's warnings, so it cannot rot
     add_library(fuzz_xcp_compiles OBJECT ${PROJECT_SOURCE_DIR}/tests/fuzz/fuzz_xcp.c)
     target_include_directories(fuzz_xcp_compiles PRIVATE ${PROJECT_SOURCE_DIR}/tests/c ${FRAC_CORE_INCLUDE_DIRS})

@@ -1,0 +1,409 @@
+/**
+ * @file test_ecu_xcp.c
+ * @brief The ECU's XCP binding (firmware/src/frac_ecu_xcp.c) on the real application and law.
+ *
+ * - a write received between two sensor frames of one set takes effect as a whole at that set's step;
+ * - seed & key: the CMAC key unlocks, a wrong key closes the session and locks seeds out for 1 s;
+ * - 20000 random XCP packets while the car drives: every commanded force within +-4000 N, the
+ *   working page always passes frac_params_check and the A2L limits; and while nothing is unlocked
+ *   (the attacker's view) every output frame is bit-identical to an ECU without XCP.
+ */
+#include <setjmp.h>
+#include <stdarg.h>
+#include <stddef.h>
+#include <stdint.h>
+#include <string.h>
+
+#include <cmocka.h>
+
+#include "frac_app.h"
+#include "frac_calibration.h"
+#include "frac_can.h"
+#include "frac_cmac.h"
+#include "frac_e2e.h"
+#include "frac_ecu_xcp.h"
+
+#define MAX_TX 64u
+
+typedef struct {
+    frac_can_frame tx[MAX_TX];
+    uint32_t n;
+} port_log;
+
+typedef struct {
+    frac_app app;
+    frac_ecu_xcp ex;
+    port_log log;
+    uint8_t counter[4];
+    uint32_t now;
+} ecu;
+
+static const uint8_t k_key[16] = { 0, 1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11, 12, 13, 14, 15 };
+static const uint8_t k_nonce[16] = { 0xA5 };
+
+static ecu g_a; /* with XCP */
+static ecu g_b; /* without XCP: the reference */
+
+static int log_send(void *ctx, const frac_can_frame *f)
+{
+    port_log *l = (port_log *)ctx;
+    if (l->n < MAX_TX) {
+        l->tx[l->n++] = *f;
+    }
+    return 0;
+}
+
+static void ecu_init(ecu *e, bool with_xcp)
+{
+    frac_port port;
+    memset(e, 0, sizeof *e);
+    port.ctx = &e->log;
+    port.send = log_send;
+    assert_true(frac_app_init(&e->app, &frac_default_params, &port, FRAC_APP_LOCKSTEP));
+    if (with_xcp) {
+        assert_true(frac_ecu_xcp_init(&e->ex, &e->app, &frac_default_params, &port, k_key, k_nonce));
+    }
+    e->now = 1000000u;
+}
+
+static void put_i16(uint8_t *p, int16_t v)
+{
+    p[0] = (uint8_t)((uint16_t)v & 0xFFu);
+    p[1] = (uint8_t)((uint16_t)v >> 8);
+}
+
+static const uint32_t k_sensor_id[4] = { FRAC_CAN_SENSOR_FL_FRAME_ID, FRAC_CAN_SENSOR_FR_FRAME_ID,
+                                         FRAC_CAN_SENSOR_RL_FRAME_ID, FRAC_CAN_SENSOR_RR_FRAME_ID };
+
+/* The port's receive path: XCP first, then the application, then the DAQ event of a step. */
+static void ecu_frame(ecu *e, const frac_can_frame *f)
+{
+    const uint32_t before = frac_app_cycle_counter(&e->app);
+    if (e->ex.ready && frac_ecu_xcp_on_frame(&e->ex, f, e->now)) {
+        return;
+    }
+    frac_app_on_frame(&e->app, f, e->now);
+    if (e->ex.ready && frac_app_cycle_counter(&e->app) != before) {
+        frac_ecu_xcp_step_done(&e->ex, e->now);
+    }
+}
+
+static void ecu_sensor(ecu *e, uint32_t corner, int16_t d, int16_t r, int16_t v)
+{
+    frac_can_frame f;
+    memset(&f, 0, sizeof f);
+    f.id = k_sensor_id[corner];
+    f.flags = (uint8_t)(FRAC_CAN_FLAG_FD | FRAC_CAN_FLAG_BRS);
+    f.len = 8u;
+    f.data[1] = (uint8_t)(e->counter[corner] & 0x0Fu);
+    put_i16(&f.data[2], d);
+    put_i16(&f.data[4], r);
+    put_i16(&f.data[6], v);
+    (void)frac_e2e_seal((uint16_t)f.id, f.data, 8u);
+    e->counter[corner] = frac_e2e_counter_next(e->counter[corner]);
+    ecu_frame(e, &f);
+}
+
+/* One XCP request; returns the response frame (NULL if none) out of the log. */
+static const frac_can_frame *xcp(ecu *e, const uint8_t *req, uint8_t len)
+{
+    frac_can_frame f;
+    uint32_t i;
+    memset(&f, 0, sizeof f);
+    f.id = FRAC_CAN_XCP_REQUEST_FRAME_ID;
+    f.flags = (uint8_t)(FRAC_CAN_FLAG_FD | FRAC_CAN_FLAG_BRS);
+    f.len = len;
+    memcpy(f.data, req, len);
+    e->log.n = 0u;
+    ecu_frame(e, &f);
+    for (i = 0u; i < e->log.n; ++i) {
+        if (e->log.tx[i].id == FRAC_CAN_XCP_RESPONSE_FRAME_ID) {
+            return &e->log.tx[i];
+        }
+    }
+    return NULL;
+}
+
+static void expected_key(uint8_t resource, const uint8_t *seed, uint8_t *key)
+{
+    frac_cmac_key k;
+    uint8_t msg[18];
+    msg[0] = 0x4Bu;
+    msg[1] = resource;
+    memcpy(&msg[2], seed, 16u);
+    frac_cmac_key_init(&k, k_key);
+    frac_cmac(&k, msg, sizeof msg, key);
+}
+
+/* CONNECT + GET_SEED/UNLOCK of CAL/PAG (and DAQ); the key is right unless `wrong`. Returns UNLOCK's PID. */
+static uint8_t connect_unlock(ecu *e, bool wrong)
+{
+    static const uint8_t connect[2] = { 0xFF, 0x00 };
+    const uint8_t get_seed[3] = { 0xF8, 0x00, FRAC_XCP_RES_CALPAG };
+    uint8_t unlock[18] = { 0xF7, 16u };
+    const frac_can_frame *r = xcp(e, connect, 2u);
+    assert_non_null(r);
+    assert_int_equal(r->data[0], 0xFF);
+    r = xcp(e, get_seed, 3u);
+    assert_non_null(r);
+    assert_int_equal(r->data[0], 0xFF);
+    assert_int_equal(r->data[1], 16u);
+    expected_key(FRAC_XCP_RES_CALPAG, &r->data[2], &unlock[2]);
+    if (wrong) {
+        unlock[5] ^= 0x01u;
+    }
+    r = xcp(e, unlock, 18u);
+    assert_non_null(r);
+    return r->data[0];
+}
+
+static void put_u32(uint8_t *p, uint32_t v)
+{
+    p[0] = (uint8_t)v;
+    p[1] = (uint8_t)(v >> 8);
+    p[2] = (uint8_t)(v >> 16);
+    p[3] = (uint8_t)(v >> 24);
+}
+
+/* SHORT_DOWNLOAD of one int32 at an XCP address; returns the response's first two bytes (PID, code). */
+static uint16_t write_i32(ecu *e, uint32_t address, int32_t value)
+{
+    uint8_t req[12] = { 0xED, 4u, 0u, 0u };
+    const frac_can_frame *r;
+    put_u32(&req[4], address);
+    put_u32(&req[8], (uint32_t)value);
+    r = xcp(e, req, 12u);
+    assert_non_null(r);
+    return (uint16_t)((r->data[0] << 8) | r->data[1]);
+}
+
+static int16_t act_force(const frac_can_frame *f, uint32_t corner)
+{
+    uint64_t v = 0u;
+    int i;
+    uint32_t u;
+    for (i = 7; i >= 0; --i) {
+        v = (v << 8) | f->data[i];
+    }
+    u = (uint32_t)((v >> (12u + 13u * corner)) & 0x1FFFu);
+    return (int16_t)((u & 0x1000u) ? (int32_t)u - 0x2000 : (int32_t)u);
+}
+
+static const frac_can_frame *last_actuator(const ecu *e)
+{
+    uint32_t i;
+    for (i = e->log.n; i-- > 0u;) {
+        if (e->log.tx[i].id == FRAC_CAN_ACTUATOR_CMD_FRAME_ID) {
+            return &e->log.tx[i];
+        }
+    }
+    return NULL;
+}
+
+#define FORCE_LIMIT_ADDRESS (FRAC_XCP_MAP_CAL_ADDRESS + (uint32_t)offsetof(frac_params, force_limit))
+
+static void drive_set(ecu *e, int16_t d, int16_t r)
+{
+    uint32_t c;
+    e->log.n = 0u;
+    for (c = 0u; c < 4u; ++c) {
+        ecu_sensor(e, c, d, r, (int16_t)(r / 2));
+    }
+    e->now += 1000u;
+}
+
+static void test_write_between_frames_of_a_set_applies_whole_at_that_step(void **state)
+{
+    const frac_can_frame *act;
+    uint32_t c, k;
+    (void)state;
+    ecu_init(&g_a, true);
+    assert_int_equal(connect_unlock(&g_a, false), 0xFF);
+    for (k = 0u; k < 50u; ++k) {
+        drive_set(&g_a, 20000, 15000); /* 0.1 m, 1.5 m/s: forces near the limit */
+    }
+    act = last_actuator(&g_a);
+    assert_non_null(act);
+    assert_true(act_force(act, 0u) > 100 || act_force(act, 0u) < -100);
+    /* half a set, then the write, then the rest: the step of this set runs on F_max = 50 N */
+    g_a.log.n = 0u;
+    ecu_sensor(&g_a, 0u, 20000, 15000, 7500);
+    ecu_sensor(&g_a, 1u, 20000, 15000, 7500);
+    assert_null(last_actuator(&g_a));
+    assert_int_equal(write_i32(&g_a, FORCE_LIMIT_ADDRESS, 50 * 65536), 0xFF00u);
+    g_a.log.n = 0u;
+    ecu_sensor(&g_a, 2u, 20000, 15000, 7500);
+    ecu_sensor(&g_a, 3u, 20000, 15000, 7500);
+    act = last_actuator(&g_a);
+    assert_non_null(act);
+    for (c = 0u; c < 4u; ++c) {
+        assert_true(act_force(act, c) >= -50 && act_force(act, c) <= 50);
+    }
+    /* refused values change nothing: above 4000 N, not whole newtons, 0 N */
+    assert_int_equal(write_i32(&g_a, FORCE_LIMIT_ADDRESS, 4001 * 65536), 0xFE22u);
+    assert_int_equal(write_i32(&g_a, FORCE_LIMIT_ADDRESS, 65536 + 1), 0xFE22u);
+    assert_int_equal(write_i32(&g_a, FORCE_LIMIT_ADDRESS, 0), 0xFE22u);
+    assert_int_equal(g_a.ex.cal.force_limit, 50 * 65536);
+    assert_int_equal(frac_ecu_xcp_counters_get(&g_a.ex)->writes_out_of_limits, 3u);
+    /* the reference page: the law back on flash values at once */
+    {
+        static const uint8_t to_ref[4] = { 0xEB, 0x01, 0x00, 0x01 };
+        const frac_can_frame *r = xcp(&g_a, to_ref, 4u);
+        assert_non_null(r);
+        assert_int_equal(r->data[0], 0xFF);
+        assert_ptr_equal(g_a.app.law.params, &frac_default_params);
+    }
+}
+
+static void test_wrong_key_closes_and_locks_out(void **state)
+{
+    static const uint8_t get_status[1] = { 0xFD };
+    (void)state;
+    ecu_init(&g_a, true);
+    assert_int_equal(connect_unlock(&g_a, true), 0xFE);
+    assert_null(xcp(&g_a, get_status, 1u)); /* session closed: a disconnected slave answers nothing */
+    {
+        static const uint8_t connect[2] = { 0xFF, 0x00 };
+        static const uint8_t get_seed[3] = { 0xF8, 0x00, FRAC_XCP_RES_CALPAG };
+        const frac_can_frame *r;
+        assert_non_null(xcp(&g_a, connect, 2u));
+        g_a.now += FRAC_ECU_XCP_LOCKOUT_US - 1u;
+        r = xcp(&g_a, get_seed, 3u);
+        assert_non_null(r);
+        assert_int_equal(r->data[1], FRAC_XCP_ERR_RESOURCE_TEMPORARY_NOT_ACCESSIBLE);
+        g_a.now += 1u;
+    }
+    assert_int_equal(connect_unlock(&g_a, false), 0xFF);
+    assert_int_equal(frac_ecu_xcp_counters_get(&g_a.ex)->seeds_refused, 1u);
+}
+
+static uint32_t lcg(uint32_t *s)
+{
+    *s = *s * 1664525u + 1013904223u;
+    return *s >> 8;
+}
+
+static const uint8_t k_commands[] = { 0xFF, 0xFE, 0xFD, 0xFC, 0xFB, 0xFA, 0xF9, 0xF8, 0xF7, 0xF6, 0xF5, 0xF4,
+                                      0xF3, 0xF0, 0xED, 0xEB, 0xEA, 0xE9, 0xE4, 0xE3, 0xE2, 0xE1, 0xE0, 0xDF,
+                                      0xDE, 0xDD, 0xDC, 0xDA, 0xD9, 0xD7, 0xD6, 0xD5, 0xD4, 0xD3, 0x00, 0x42 };
+
+/* A random packet: a real command code, random parameters; addresses mostly into the map. */
+static uint8_t random_packet(uint32_t *s, uint8_t *p)
+{
+    static const uint32_t bases[4] = { FRAC_XCP_MAP_CAL_ADDRESS, FRAC_XCP_MAP_FAM_LAMBDA_ADDRESS,
+                                       FRAC_XCP_MAP_FAM_KD_ADDRESS, FRAC_XCP_MAP_MEAS_ADDRESS };
+    const uint8_t len = (uint8_t)(1u + lcg(s) % 64u);
+    uint8_t i;
+    for (i = 0u; i < len; ++i) {
+        p[i] = (uint8_t)lcg(s);
+    }
+    p[0] = k_commands[lcg(s) % sizeof k_commands];
+    if ((p[0] == 0xF6 || p[0] == 0xF4 || p[0] == 0xED) && len >= 8u && (lcg(s) & 3u) != 0u) {
+        put_u32(&p[4], bases[lcg(s) % 4u] + (lcg(s) % 280u) * 4u); /* mostly on element boundaries */
+        p[3] = 0u;
+    }
+    if ((p[0] == 0xED || p[0] == 0xF0) && (lcg(s) & 1u) != 0u) {
+        const uint32_t data = (p[0] == 0xED) ? 8u : 2u;
+        p[1] = (uint8_t)(4u * (1u + lcg(s) % 4u)); /* one to four int32, often plausible values */
+        for (i = 0u; i < p[1] / 4u; ++i) {
+            put_u32(&p[data + 4u * i], (lcg(s) & 1u) ? (lcg(s) % (1u << 26)) : (uint32_t)lcg(s) << 8);
+        }
+        return (len < data + p[1]) ? (uint8_t)(data + p[1]) : len;
+    }
+    return len;
+}
+
+static void fuzz_run(bool unlock_first)
+{
+    uint32_t seed = unlock_first ? 0x1234u : 0x9876u;
+    uint32_t k, j, c;
+    uint8_t pkt[64];
+    ecu_init(&g_a, true);
+    ecu_init(&g_b, false);
+    if (unlock_first) {
+        assert_int_equal(connect_unlock(&g_a, false), 0xFF);
+    }
+    for (k = 0u; k < 2000u; ++k) {
+        const int16_t d = (int16_t)((int32_t)(lcg(&seed) % 60001u) - 30000);
+        const int16_t r = (int16_t)((int32_t)(lcg(&seed) % 40001u) - 20000);
+        for (j = 0u; j < 10u; ++j) { /* 10 packets per control step: 20000 in all */
+            const uint8_t n = random_packet(&seed, pkt);
+            if (pkt[0] == 0xF7) {
+                pkt[0] = 0xFD; /* no random UNLOCK: the locked run stays locked, the other not locked out */
+            }
+            if (unlock_first && (!frac_xcp_connected(&g_a.ex.xcp) || (frac_xcp_locked(&g_a.ex.xcp) & FRAC_XCP_RES_CALPAG) != 0u)) {
+                (void)connect_unlock(&g_a, false); /* after a random DISCONNECT/CONNECT */
+            }
+            (void)xcp(&g_a, pkt, n);
+            assert_int_equal(frac_params_check(g_a.app.law.params), FRAC_STATUS_OK);
+        }
+        g_a.log.n = 0u;
+        g_b.log.n = 0u;
+        for (c = 0u; c < 4u; ++c) {
+            ecu_sensor(&g_a, c, d, r, (int16_t)(r / 3));
+            ecu_sensor(&g_b, c, d, r, (int16_t)(r / 3));
+        }
+        g_a.now += 1000u;
+        g_b.now += 1000u;
+        {
+            const frac_can_frame *fa = last_actuator(&g_a);
+            const frac_can_frame *fb = last_actuator(&g_b);
+            assert_non_null(fa);
+            assert_non_null(fb);
+            for (c = 0u; c < 4u; ++c) {
+                assert_true(act_force(fa, c) >= -4000 && act_force(fa, c) <= 4000);
+            }
+            if (!unlock_first) {
+                assert_memory_equal(fa->data, fb->data, 8u); /* locked: XCP cannot touch control */
+            }
+        }
+    }
+    /* the working page is inside every A2L limit */
+    for (k = 0u; k < FRAC_XCP_CHAR_COUNT; ++k) {
+        const frac_xcp_char *ch = &frac_xcp_chars[k];
+        const uint8_t *base = g_a.ex.regions[ch->region].data + ch->offset;
+        if ((ch->flags & FRAC_XCP_CHAR_WRITABLE) == 0u) {
+            assert_memory_equal(base, g_a.ex.regions[ch->region].reference + ch->offset, (size_t)ch->count * ch->size);
+            continue;
+        }
+        for (j = 0u; j < ch->count; ++j) {
+            int64_t v;
+            if (ch->size == 8u) {
+                memcpy(&v, base + 8u * j, 8u);
+            } else {
+                int32_t w;
+                memcpy(&w, base + 4u * j, 4u);
+                v = w;
+            }
+            assert_true(v >= ch->min && v <= ch->max);
+        }
+    }
+}
+
+static void test_fuzz_locked_changes_no_output_bit(void **state)
+{
+    (void)state;
+    fuzz_run(false);
+    assert_true(frac_xcp_get_counters(&g_a.ex.xcp)->packets > 10000u);
+    assert_int_equal(frac_xcp_get_counters(&g_a.ex.xcp)->writes_committed, 0u);
+}
+
+static void test_fuzz_unlocked_keeps_forces_and_page_in_limits(void **state)
+{
+    (void)state;
+    fuzz_run(true);
+    /* the fuzzer really wrote (and was refused): the test can fail */
+    assert_true(frac_ecu_xcp_counters_get(&g_a.ex)->writes_out_of_limits > 0u);
+    assert_true(frac_xcp_get_counters(&g_a.ex.xcp)->writes_committed > 0u);
+}
+
+int main(void)
+{
+    const struct CMUnitTest tests[] = {
+        cmocka_unit_test(test_write_between_frames_of_a_set_applies_whole_at_that_step),
+        cmocka_unit_test(test_wrong_key_closes_and_locks_out),
+        cmocka_unit_test(test_fuzz_locked_changes_no_output_bit),
+        cmocka_unit_test(test_fuzz_unlocked_keeps_forces_and_page_in_limits),
+    };
+    return cmocka_run_group_tests(tests, NULL, NULL);
+}
