@@ -818,7 +818,7 @@ struct frac_can_xcp_request_t {
 /**
  * Signals in message XcpResponse.
  *
- * XCP on CAN FD, ECU -> master: responses, errors and DAQ packets (DTOs, byte 0 = PID, then the 4-byte timestamp and the sampled bytes), sent only while a master is connected. GenMsgDelayTime 1: the budgeted DAQ load is one 64-byte DTO per control step.
+ * XCP on CAN FD, ECU -> master: responses, errors and DAQ packets (DTOs, byte 0 = PID, then the 4-byte timestamp and the sampled bytes), sent only while a master is connected. GenMsgDelayTime 2: the budgeted DAQ load is one 64-byte DTO per 2 ms (the 50 % bus budget); more is the measuring engineer's choice.
  *
  * All signal values are as on the CAN bus.
  */

@@ -37,7 +37,7 @@ from pathlib import Path
 
 from cantools.database.can import Database, Message
 
-from frac.can_contract import load_database, message_period_ms, uses_bit_rate_switch
+from frac.can_contract import XCP_MESSAGES, load_database, message_period_ms, uses_bit_rate_switch
 
 FD_DLC_BYTES = (0, 1, 2, 3, 4, 5, 6, 7, 8, 12, 16, 20, 24, 32, 48, 64)
 CLASSIC_MAX_BYTES = 8
@@ -145,9 +145,12 @@ def message_load(message: Message, timing: BusTiming, force_classic: bool = Fals
     is_fd = message.is_fd and not force_classic
     if is_fd and timing.data_bps is None:
         raise BusLoadError(f"{message.name} is CAN FD but the timing has no data bit rate")
-    bits = fd_frame_bits(message.length) if is_fd else classic_frame_bits(message.length)
+    length = message.length
+    if not is_fd and message.name in XCP_MESSAGES:
+        length = CLASSIC_MAX_BYTES  # XCP on classic CAN: MAX_CTO = MAX_DTO = 8 (docs/xcp.md section 2)
+    bits = fd_frame_bits(length) if is_fd else classic_frame_bits(length)
     brs = is_fd and uses_bit_rate_switch(message)
-    return MessageLoad(message.name, message.frame_id, message.length, is_fd, period, bits,
+    return MessageLoad(message.name, message.frame_id, length, is_fd, period, bits,
                        bits.duration_us(timing, brs=brs))
 
 

@@ -36,7 +36,8 @@ def test_total_load_at_declared_rates_is_within_50_percent(db):
     loads = bl.bus_loads(db)
     total = bl.total_load(loads)
     assert total <= BUDGET, bl.busload_report(DBC_PATH)
-    assert total == pytest.approx(0.3361, abs=5e-4)  # 5 x 6.225 % at 1 kHz + 4 x 0.6225 % at 10 ms
+    # 5 x 6.225 % at 1 kHz + 4 x 0.6225 % at 10 ms + XCP: 64-byte request every 10 ms, DTO every 2 ms
+    assert total == pytest.approx(0.3361 + 0.0204 + 0.1018, abs=5e-4)
 
 
 def test_declared_timing_is_can_fd_1_mbit_4_mbit_with_brs(db):
@@ -107,5 +108,5 @@ def test_report_has_a_row_per_message_and_the_total(db):
     report = bl.busload_report(DBC_PATH)
     for m in db.messages:
         assert m.name in report
-    assert report.splitlines()[-1].split() == ["total", "33.61"]
+    assert report.splitlines()[-1].split() == ["total", "45.82"]
     assert "FD 1/4 Mbit/s" in report.splitlines()[0]

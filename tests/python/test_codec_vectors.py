@@ -63,7 +63,7 @@ def test_vector_files_are_current():
 
 def test_vectors_cover_every_message_ties_edges_and_saturation():
     db = cc.load_database()
-    assert {v["message"] for v in VECTORS["vectors"]} == {m.name for m in db.messages}
+    assert {v["message"] for v in VECTORS["vectors"]} == {m.name for m in db.messages} - cc.XCP_MESSAGES
     notes = " ".join(v["note"] for v in VECTORS["vectors"])
     assert "tie" in notes
     assert any(v["saturated"] for v in VECTORS["vectors"])

@@ -19,6 +19,7 @@ DBC_TEXT = DBC_PATH.read_text(encoding="utf-8")
 EXPECTED_MESSAGES = {
     0x100: "ActuatorCmd", 0x110: "SensorFL", 0x111: "SensorFR", 0x112: "SensorRL", 0x113: "SensorRR",
     0x200: "TesterCmd", 0x300: "EcuStatus", 0x301: "EcuRhoHat", 0x302: "EcuRhoHatD",
+    0x6F0: "XcpRequest", 0x6F1: "XcpResponse",
 }
 
 
@@ -35,7 +36,7 @@ def _broken(old: str, new: str) -> cantools.database.can.Database:
 # ---------------------------------------------------------------- structure
 
 
-def test_dbc_loads_in_strict_mode_with_the_nine_messages(db):
+def test_dbc_loads_in_strict_mode_with_the_eleven_messages(db):
     assert {m.frame_id: m.name for m in db.messages} == EXPECTED_MESSAGES
     assert {n.name for n in db.nodes} == {
         "SENSOR_FL", "SENSOR_FR", "SENSOR_RL", "SENSOR_RR", "ECU",
@@ -84,6 +85,9 @@ def test_cantools_strict_mode_also_rejects_overlap():
 
 def test_every_message_has_crc_in_byte0_and_counter_in_byte1_low_nibble(db):
     for m in db.messages:
+        if m.name in cc.XCP_MESSAGES:  # transport frames: XCP has its own checks (docs/xcp.md section 10)
+            assert [s.name for s in m.signals] in (["XcpCommand"], ["XcpPid"]) and m.length == 64
+            continue
         crc, counter = m.get_signal_by_name("Crc"), m.get_signal_by_name("Counter")
         assert (crc.start, crc.length, crc.byte_order, crc.is_signed) == (0, 8, "little_endian", False), m.name
         assert (counter.start, counter.length, counter.byte_order, counter.is_signed) == (

@@ -55,8 +55,9 @@ def test_ids_are_the_dbcs() -> None:
     db = cc.load_database()
     assert {m.name: m.frame_id for m in db.messages} == {
         "ActuatorCmd": ACTUATOR_ID, **{f"Sensor{c}": i for c, i in SENSOR_IDS.items()}, "TesterCmd": TESTER_ID,
-        "EcuStatus": 0x300, "EcuRhoHat": 0x301, "EcuRhoHatD": 0x302}  # fmt: skip
-    assert {m.frame_id for m in db.messages} == CONTRACT_IDS
+        "EcuStatus": 0x300, "EcuRhoHat": 0x301, "EcuRhoHatD": 0x302,
+        "XcpRequest": 0x6F0, "XcpResponse": 0x6F1}  # fmt: skip
+    assert {m.frame_id for m in db.messages if m.name not in cc.XCP_MESSAGES} == CONTRACT_IDS
 
 
 def test_every_frame_carries_its_crc_in_byte_0() -> None:
