@@ -56,9 +56,9 @@ const frac_xcp_char frac_xcp_chars[FRAC_XCP_CHAR_COUNT] = {
     { 0u, 1u, FRAC_XCP_REGION_CAL, 4u, 0u, 0u, 0, 2147483647, 1 }, /* beta */
     { 4u, 1u, FRAC_XCP_REGION_CAL, 4u, 0u, 0u, 0, 2147483647, 1 }, /* tau */
     { 8u, 1u, FRAC_XCP_REGION_CAL, 4u, 0u, 0u, 0, 2147483647, 1 }, /* inv_tau */
-    { 12u, 1u, FRAC_XCP_REGION_CAL, 4u, FRAC_XCP_CHAR_WRITABLE, 0u, 65536, 65536000, 1 }, /* sf1 */
-    { 16u, 1u, FRAC_XCP_REGION_CAL, 4u, FRAC_XCP_CHAR_WRITABLE, 0u, 0, 1677721600, 1 }, /* constant_lambda */
-    { 20u, 1u, FRAC_XCP_REGION_CAL, 4u, FRAC_XCP_CHAR_WRITABLE, 0u, 0, 327680000, 1 }, /* constant_kd */
+    { 12u, 1u, FRAC_XCP_REGION_CAL, 4u, FRAC_XCP_CHAR_WRITABLE, 0u, 65536, 655360000, 1 }, /* sf1 */
+    { 16u, 1u, FRAC_XCP_REGION_CAL, 4u, FRAC_XCP_CHAR_WRITABLE, 0u, 167773, 1677721600, 1 }, /* constant_lambda */
+    { 20u, 1u, FRAC_XCP_REGION_CAL, 4u, FRAC_XCP_CHAR_WRITABLE, 0u, 16384, 1638400000, 1 }, /* constant_kd */
     { 24u, 1u, FRAC_XCP_REGION_CAL, 4u, 0u, 0u, 0, 2147483647, 1 }, /* eps_d */
     { 28u, 1u, FRAC_XCP_REGION_CAL, 4u, 0u, 0u, 0, 2147483647, 1 }, /* inv_eps_d */
     { 32u, 1u, FRAC_XCP_REGION_CAL, 4u, 0u, 0u, 0, 2147483647, 1 }, /* inv_eps_p */
@@ -67,15 +67,15 @@ const frac_xcp_char frac_xcp_chars[FRAC_XCP_CHAR_COUNT] = {
     { 44u, 1u, FRAC_XCP_REGION_CAL, 4u, 0u, 0u, 0, 2147483647, 1 }, /* t_leak */
     { 48u, 1u, FRAC_XCP_REGION_CAL, 4u, 0u, 0u, 0, 2147483647, 1 }, /* gamma */
     { 52u, 1u, FRAC_XCP_REGION_CAL, 4u, 0u, 0u, 0, 2147483647, 1 }, /* psi2_over_gamma */
-    { 56u, 1u, FRAC_XCP_REGION_CAL, 4u, FRAC_XCP_CHAR_WRITABLE, 0u, 0, 65536000, 1 }, /* b1 */
+    { 56u, 1u, FRAC_XCP_REGION_CAL, 4u, FRAC_XCP_CHAR_WRITABLE, 0u, 0, 655360000, 1 }, /* b1 */
     { 60u, 1u, FRAC_XCP_REGION_CAL, 4u, 0u, 0u, 0, 2147483647, 1 }, /* rho_hat_initial */
-    { 64u, 1u, FRAC_XCP_REGION_CAL, 4u, FRAC_XCP_CHAR_WRITABLE | FRAC_XCP_CHAR_GE_RHO_HAT_0, 0u, 0, 2080374784, 1 }, /* rho_hat_max */
+    { 64u, 1u, FRAC_XCP_REGION_CAL, 4u, FRAC_XCP_CHAR_WRITABLE | FRAC_XCP_CHAR_GE_RHO_HAT_0, 0u, 0, 1677721600, 1 }, /* rho_hat_max */
     { 68u, 1u, FRAC_XCP_REGION_CAL, 4u, 0u, 0u, 0, 2147483647, 1 }, /* s_max */
     { 72u, 1u, FRAC_XCP_REGION_CAL, 4u, FRAC_XCP_CHAR_WRITABLE, 0u, 65536, 262144000, 65536 }, /* force_limit */
-    { 76u, 4u, FRAC_XCP_REGION_CAL, 4u, FRAC_XCP_CHAR_WRITABLE, 0u, 0, 409600000, 1 }, /* k0 */
-    { 92u, 4u, FRAC_XCP_REGION_CAL, 4u, FRAC_XCP_CHAR_WRITABLE, 0u, 0, 81920000, 1 }, /* c0 */
-    { 108u, 4u, FRAC_XCP_REGION_CAL, 4u, FRAC_XCP_CHAR_WRITABLE, 0u, 65536, 131072000, 1 }, /* m0 */
+    { 76u, 4u, FRAC_XCP_REGION_CAL, 4u, FRAC_XCP_CHAR_WRITABLE, 0u, 0, 2048000000, 1 }, /* k0 */
+    { 92u, 4u, FRAC_XCP_REGION_CAL, 4u, FRAC_XCP_CHAR_WRITABLE, 0u, 0, 409600000, 1 }, /* c0 */
+    { 108u, 4u, FRAC_XCP_REGION_CAL, 4u, FRAC_XCP_CHAR_WRITABLE, 0u, 65536, 1966080000, 1 }, /* m0 */
     { 124u, 1u, FRAC_XCP_REGION_CAL, 8u, 0u, 0u, INT64_C(0), INT64_C(9223372036854775807), INT64_C(1) }, /* eps_p */
     { 0u, 257u, FRAC_XCP_REGION_FAM_LAMBDA, 4u, FRAC_XCP_CHAR_WRITABLE | FRAC_XCP_CHAR_CURVE, 0u, 0, 1677721600, 1 }, /* fam_lambda */
-    { 0u, 257u, FRAC_XCP_REGION_FAM_KD, 4u, FRAC_XCP_CHAR_WRITABLE | FRAC_XCP_CHAR_CURVE, 0u, 0, 327680000, 1 }, /* fam_kd */
+    { 0u, 257u, FRAC_XCP_REGION_FAM_KD, 4u, FRAC_XCP_CHAR_WRITABLE | FRAC_XCP_CHAR_CURVE, 0u, 0, 1638400000, 1 }, /* fam_kd */
 };

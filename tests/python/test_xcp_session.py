@@ -136,8 +136,8 @@ def test_refused_writes_change_nothing(rig: Rig) -> None:
     with rig.session() as s:
         before = s.upload(layout.region_address(0), layout.region_length(0))
         curve_before = s.upload(layout.FAM_KD_ADDRESS, 1028)
-        with pytest.raises(XcpError, match="ERR_OUT_OF_RANGE"):  # beyond the A2L limit (20000 N s/m)
-            s.download(kd.address, struct.pack("<i", 20001 * 2**14))
+        with pytest.raises(XcpError, match="ERR_OUT_OF_RANGE"):  # beyond the A2L limit (100000 N s/m)
+            s.download(kd.address, struct.pack("<i", 100_001 * 2**14))
         with pytest.raises(XcpError, match="ERR_OUT_OF_RANGE"):  # force limit above the DBC's 4000 N
             s.download(layout.characteristic("force_limit").address, struct.pack("<i", 4001 * 2**16))
         with pytest.raises(XcpError, match="ERR_OUT_OF_RANGE"):  # not whole newtons

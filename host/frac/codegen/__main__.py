@@ -11,6 +11,8 @@
 * firmware/ports/cortex-m/suites/frac_target_vectors.{c,h}
                                                 closed-loop float runs of the default calibration
                                                 (frac.codegen.target_vectors: on-target law vectors)
+* docs/calibration.md (the plausibility table)  from frac.calibration.limits and the default calibration
+                                                (frac.codegen.calibration_doc)
 
 ``python -m frac.codegen --check`` regenerates everything in memory (the codec in a temporary
 directory) and exits 1 with one line naming the stale files; nothing is written.
@@ -24,7 +26,17 @@ import tempfile
 from pathlib import Path
 
 from frac.calibration import CalibrationError, load_calibration
-from frac.codegen import REPO_ROOT, a2l, calibration_header, codec, codec_vectors, fam_tables, target_vectors, xcp_map
+from frac.codegen import (
+    REPO_ROOT,
+    a2l,
+    calibration_doc,
+    calibration_header,
+    codec,
+    codec_vectors,
+    fam_tables,
+    target_vectors,
+    xcp_map,
+)
 
 
 def _relative(path: Path) -> str:
@@ -47,6 +59,7 @@ def all_outputs() -> dict[Path, str]:
     files.update(target_vectors.outputs(cal))
     files.update(xcp_map.outputs())
     files.update(a2l.outputs(cal))
+    files.update(calibration_doc.outputs())
     return files
 
 
@@ -57,7 +70,8 @@ def main(argv: list[str] | None = None) -> int:
     args = parser.parse_args(argv)
     try:
         files = all_outputs()
-    except (codec.CodecGenerationError, calibration_header.FirmwareParamError, CalibrationError) as exc:
+    except (codec.CodecGenerationError, calibration_header.FirmwareParamError, CalibrationError,
+            calibration_doc.CalibrationDocError) as exc:  # fmt: skip
         print(f"python -m frac.codegen: {exc}", file=sys.stderr)
         return 1
     if args.check:

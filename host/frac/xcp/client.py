@@ -37,7 +37,7 @@ _STRUCT = {"SLONG": "<i", "ULONG": "<I", "A_INT64": "<q", "SWORD": "<h", "UWORD"
 _PYXCP_TYPE = {"SLONG": "I32", "ULONG": "U32", "SWORD": "I16", "UWORD": "U16", "UBYTE": "U8", "SBYTE": "I8"}
 
 
-class XcpError(Exception):
+class XcpError(ValueError):
     """An XCP session failed or refused something; the message is one line."""
 
 

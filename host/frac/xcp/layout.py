@@ -26,7 +26,7 @@ from __future__ import annotations
 import ctypes
 from dataclasses import dataclass
 
-from frac.codegen.calibration_header import CONSTANT_BITS, DESCRIPTIONS, FORCE_RAW_MAX_N
+from frac.codegen.calibration_header import CONSTANT_BITS, DESCRIPTIONS
 from frac.codegen.fam_tables import FAM_POINTS, KD_BITS, LAMBDA_BITS
 from frac.corners import CORNERS
 from frac.sil.abi import FracParams
@@ -123,20 +123,31 @@ def region_address(region: int) -> int:
     return (CAL_ADDRESS + CAL_FIRST, FAM_LAMBDA_ADDRESS, FAM_KD_ADDRESS, MEAS_ADDRESS)[region]
 
 
-#: writable parameters and their physical limits: (min, max). Everything else in frac_params is read-only.
-WRITABLE_LIMITS: dict[str, tuple[float, float]] = {
-    "sf1": (1.0, 1000.0),  # 1/s, fuzzy input scale
-    "constant_lambda": (0.0, 100.0),  # 1/s
-    "constant_kd": (0.0, 20000.0),  # N s/m
-    "b1": (0.0, 1000.0),  # N s/m
-    "rho_hat_max": (0.0, 31.0),  # and >= rho_hat_initial
-    "force_limit": (1.0, float(FORCE_RAW_MAX_N)),  # N, whole newtons
-    "k0": (0.0, 100000.0),  # N/m
-    "c0": (0.0, 20000.0),  # N s/m
-    "m0": (1.0, 2000.0),  # kg
+#: writable parameters and the calibration key whose allowed range (frac.calibration.limits, the one table of
+#: the calibration's ranges) is their A2L limit. Everything else in frac_params is read-only.
+WRITABLE_KEYS: dict[str, str] = {
+    "sf1": "frac.schedule.SF1_per_s",
+    "constant_lambda": "frac.constant_lambda_per_s",
+    "constant_kd": "frac.constant_kd_n_s_per_m",
+    "b1": "frac.B1",
+    "rho_hat_max": "frac.rho_hat_max",  # and >= rho_hat_initial (checked by the ECU)
+    "force_limit": "actuator.force_limit_n",  # whole newtons up to the DBC's actuator range
+    "k0": "frac.nominal_stiffness_n_per_m",
+    "c0": "frac.nominal_damping_n_s_per_m",
+    "m0": "frac.nominal_mass_kg",
 }
-FAM_LAMBDA_LIMITS = (0.0, 100.0)  # 1/s
-FAM_KD_LIMITS = (0.0, 20000.0)  # N s/m
+
+
+def _writable_limits() -> dict[str, tuple[float, float]]:
+    from frac.calibration.limits import LIMITS
+
+    return {name: LIMITS[key].range() for name, key in WRITABLE_KEYS.items()}
+
+
+WRITABLE_LIMITS = _writable_limits()
+# the FAM curves are derived tables (no calibration key of their own): the output universes' ranges
+FAM_LAMBDA_LIMITS = (0.0, 100.0)  # 1/s: as lambda of the constant-gains mode
+FAM_KD_LIMITS = (0.0, 100_000.0)  # N s/m: as K_D of the constant-gains mode
 
 #: frac_params fields that are in the map: the law constants (not the version, not the table pointers)
 _MAPPED = [f[0] for f in FracParams._fields_ if f[0] not in ("version", "fam_lambda", "fam_kd")]
