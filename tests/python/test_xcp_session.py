@@ -245,3 +245,46 @@ def test_kd_change_mid_run_shows_in_the_ride_metrics() -> None:
     m0, m1 = base.simulation.metrics(), tuned.simulation.metrics()
     changed = [k for k in m0 if isinstance(m0[k], float) and abs(m1[k] - m0[k]) > 1e-3 * max(abs(m0[k]), 1e-12)]
     assert changed, "a 1.5x K_D must change the ride metrics"
+
+
+# ---------------------------------------------------------------------------------------------- the CLI
+
+
+def test_frac_hil_xcp_log_writes_mf4_and_csv(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    from asammdf import MDF
+
+    from frac.cli import main
+
+    for suffix in (".mf4", ".csv"):
+        log = tmp_path / f"daq{suffix}"
+        rc = main(["hil", "--road", "bump", "--duration", "0.3", "--out", str(tmp_path / f"hil{suffix}"),
+                   "--no-plots", "--quiet", "--log-format", "none", "--xcp-log", str(log),
+                   "--xcp-signal", "cycle_counter", "--xcp-signal", "force_cmd_FL"])  # fmt: skip
+        assert rc == 0, capsys.readouterr().err
+        assert "XCP DAQ: 300 samples of 2 signals in 300 control steps" in capsys.readouterr().out
+        if suffix == ".csv":
+            rows = log.read_text(encoding="utf-8").splitlines()
+            assert rows[0] == "time_s,cycle_counter,force_cmd_FL [N]" and len(rows) == 301
+            assert rows[1].split(",")[:2] == ["0.000000", "1"]
+        else:
+            with MDF(log) as mdf:
+                sig = mdf.get("cycle_counter")
+                assert np.array_equal(sig.samples, np.arange(1, 301)) and sig.timestamps[1] == pytest.approx(1e-3)
+
+
+def test_frac_xcp_errors_are_one_line_exit_2(capsys: pytest.CaptureFixture[str]) -> None:
+    from frac.cli import main
+
+    cases = [
+        (["xcp", "--in-process", "write", "constant_kd", "1e9"], "outside its limits"),
+        (["xcp", "--in-process", "write", "beta", "0.5"], "read-only"),
+        (["xcp", "--in-process", "read", "no_such"], "no characteristic 'no_such'"),
+        (["xcp", "--in-process", "measure", "sigma_XX"], "no measurement 'sigma_XX'"),
+        (["xcp", "--in-process", "measure", "sigma_FL", "--out", "x.txt"], ".mf4 (asammdf) or .csv"),
+    ]
+    for argv, text in cases:
+        assert main(argv) == 2
+        err = capsys.readouterr().err
+        assert text in err and len(err.strip().splitlines()) == 1 and "Traceback" not in err, err
+    assert main(["xcp", "--in-process", "write", "constant_kd", "1500"]) == 0
+    assert "constant_kd = 1500 N s/m" in capsys.readouterr().out

@@ -24,7 +24,7 @@ def check_path(path: Path) -> None:
 def write_recording(rec: DaqRecording, path: Path) -> Path:
     """Write ``rec`` (time = ECU timestamp in s) to ``path``; the file appears complete or not at all."""
     check_path(path)
-    tmp = path.with_name(path.name + ".part")
+    tmp = path.with_name(path.stem + ".part" + path.suffix)  # same suffix: asammdf keeps the name
     t_s = rec.timestamps_us.astype("float64") * 1e-6
     if path.suffix.lower() == ".csv":
         with tmp.open("w", newline="", encoding="utf-8") as fh:
@@ -38,7 +38,7 @@ def write_recording(rec: DaqRecording, path: Path) -> Path:
         mdf = MDF(version="4.10")
         mdf.append([Signal(rec.values[:, j], t_s, name=s.name, unit=s.unit, comment=s.description)
                     for j, s in enumerate(rec.signals)], comment="FRAC ECU DAQ on the control_step event")  # fmt: skip
-        mdf.save(tmp, overwrite=True)
+        tmp = Path(mdf.save(tmp, overwrite=True))
         mdf.close()
     tmp.replace(path)
     return path
