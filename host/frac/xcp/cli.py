@@ -2,8 +2,9 @@
 
 Sub-commands: ``list`` (what the A2L offers, no bus), ``info``, ``read NAME``, ``write NAME
 VALUES``, ``revert``, ``checksum NAME`` and ``measure SIGNAL...``. The ECU is reached through
-any python-can interface (``--interface socketcan --channel vcan0``: frac-ecu or a board; vendor
-adapters by their python-can names) or, with ``--in-process``, an in-process ECU on the virtual
+any python-can interface (``--interface socketcan --channel vcan0``: an ECU board with the slave;
+vendor adapters by their python-can names; frac-ecu on SocketCAN has no slave yet, docs/xcp.md 11.6)
+or, with ``--in-process``, an in-process ECU on the virtual
 bus (no car attached: for trying the commands; a run with a moving car is ``frac hil --xcp-log``).
 """
 
@@ -17,7 +18,7 @@ from typing import Any
 
 from frac.xcp import layout
 
-DESCRIPTION = __doc__.split("\n\n", 1)[1].replace("\n", " ")
+DESCRIPTION = __doc__.split("\n\n", 1)[1].replace("\n", " ").replace("``", "'")
 EPILOG = """examples:
   frac xcp list
   frac xcp --interface socketcan --channel vcan0 --key-file cal.key read constant_kd
