@@ -3,7 +3,7 @@
 Sub-commands: ``list`` (what the A2L offers, no bus), ``info``, ``read NAME``, ``write NAME
 VALUES``, ``revert``, ``checksum NAME`` and ``measure SIGNAL...``. The ECU is reached through
 any python-can interface (``--interface socketcan --channel vcan0``: an ECU board with the slave;
-vendor adapters by their python-can names; frac-ecu on SocketCAN has no slave yet, docs/xcp.md 11.6)
+vendor adapters by their python-can names; frac-ecu on SocketCAN has no slave yet, docs/xcp.md 11.7)
 or, with ``--in-process``, an in-process ECU on the virtual
 bus (no car attached: for trying the commands; a run with a moving car is ``frac hil --xcp-log``).
 """
