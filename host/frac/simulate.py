@@ -14,8 +14,6 @@ ECU that samples, computes and writes its output within the period.
 
 from __future__ import annotations
 
-import sys
-import time
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -23,10 +21,11 @@ from pathlib import Path
 import numpy as np
 
 from frac.calibration import Calibration
+from frac.compiled_loop import BODY_FIELDS, CORNER_FIELDS, CompiledStep, Recording, compiled_step_of, run_compiled
 from frac.controllers import Controller, make_controller
 from frac.corners import CORNERS
 from frac.metrics import ride_metrics
-from frac.plant import FullCarPlant, Imperfections, PlantOutputs, record_outputs
+from frac.plant import FullCarPlant, Imperfections, PlantOutputs, record_outputs_work, rk4_work
 from frac.resources import ROAD_BLOCK_STEPS, Estimate, Limits, estimate_run, plan
 from frac.road import Road
 
@@ -142,6 +141,7 @@ class Recorder:
         self._body = [(self._rec[nm], col) for nm, col in BODY_SIGNALS.items() if nm in self._rec]
         self._fields = [(self._rec[nm], getattr(self._out, f)) for nm, f in OUTPUT_SIGNALS.items() if nm in self._rec]
         self._diag: dict[str, np.ndarray] = {}
+        self._work = rk4_work()
 
     @property
     def active(self) -> bool:
@@ -151,7 +151,7 @@ class Recorder:
         self, k: int, plant: FullCarPlant, z: np.ndarray, u: np.ndarray, diagnostics: dict[str, np.ndarray] | None
     ) -> None:
         state = plant.state
-        record_outputs(state, z, u, plant.params, self._out)
+        record_outputs_work(state, z, u, plant.params, self._out, self._work)
         for arr, col in self._body:
             arr[k] = state[:, col]
         for arr, src in self._fields:
@@ -172,21 +172,29 @@ class Recorder:
         return out if n_steps is None else {k: v[:n_steps] for k, v in out.items()}
 
 
+def road_heights(roads: Sequence[Road], n_steps: int, plant: FullCarPlant) -> tuple[np.ndarray, np.ndarray]:
+    """Heights of each distinct road at every half sub-step, ``(n_steps*2*substeps + 1, R, 4)``, and the
+    road of each car, ``(N,)`` int64: one road shared by all cars is held once (R = 1)."""
+    h = 0.5 * plant.step_s
+    n_half = n_steps * 2 * plant.substeps + 1
+    t = np.arange(n_half) * h
+    if len(roads) == 1:
+        return np.ascontiguousarray(roads[0].heights(t)[:, None, :]), np.zeros(plant.n_cars, dtype=np.int64)
+    if len(roads) != plant.n_cars:
+        raise SimulationError(f"{len(roads)} roads given for {plant.n_cars} cars (give one, or one per car)")
+    return np.ascontiguousarray(np.stack([r.heights(t) for r in roads], axis=1)), np.arange(plant.n_cars)
+
+
 def road_samples(roads: Sequence[Road], n_steps: int, plant: FullCarPlant) -> np.ndarray:
     """Road heights at every half sub-step of the run: shape ``(n_steps*2*substeps + 1, N, 4)``.
 
     One road shared by all cars is returned as a broadcast view (no per-car copy): a 10 s run
     of 1024 cars would otherwise hold 650 MB of identical heights.
     """
-    h = 0.5 * plant.step_s
-    n_half = n_steps * 2 * plant.substeps + 1
-    t = np.arange(n_half) * h
-    if len(roads) == 1:
-        z = roads[0].heights(t)
-        return np.broadcast_to(z[:, None, :], (n_half, plant.n_cars, 4))
-    if len(roads) != plant.n_cars:
-        raise SimulationError(f"{len(roads)} roads given for {plant.n_cars} cars (give one, or one per car)")
-    return np.ascontiguousarray(np.stack([r.heights(t) for r in roads], axis=1))
+    z, _ = road_heights(roads, n_steps, plant)
+    if z.shape[1] == 1:
+        return np.broadcast_to(z, (z.shape[0], plant.n_cars, 4))
+    return z
 
 
 class RoadWindows:
@@ -247,6 +255,7 @@ def simulate(
     progress: ProgressCallback | None = None,
     commands: Callable[[int, Controller], None] | None = None,
     limits: Limits | None = None,
+    loop: str = "auto",
 ) -> SimulationResult:
     """Run ``controller`` on ``road`` for ``duration_s`` seconds; return the recorded signals.
 
@@ -255,7 +264,13 @@ def simulate(
     benchmarks). ``commands(k, controller)`` is called before step ``k`` (e.g. to switch mode).
     Before anything is allocated the run's memory and time are held against ``limits``
     (default :meth:`Limits.default`: refuse beyond, never stream; :mod:`frac.resources`).
+    ``loop``: ``"auto"`` runs the compiled loop (:mod:`frac.compiled_loop`) when the controller has a
+    compiled step, no ``commands`` are given and the recording fits in memory, else the Python
+    loop; ``"python"`` forces the Python loop (the reference the compiled loop is tested against).
+    ``settings["loop"]`` says which ran.
     """
+    if loop not in ("auto", "python"):
+        raise SimulationError(f"loop must be 'auto' or 'python', got {loop!r}")
     if not np.isfinite(duration_s) or duration_s <= 0:
         raise SimulationError(f"duration must be > 0 s, got {duration_s}")
     roads = [road] if isinstance(road, Road) else list(road)
@@ -279,8 +294,71 @@ def simulate(
     ctrl.reset()
     period = cal.timing.control_period_s
     n_steps = need.n_steps
-    road_windows = RoadWindows(roads, n_steps, plant, ROAD_BLOCK_STEPS if streamed else None)
-    recorder = Recorder(record, n_steps, n, budget.spill_dir if streamed else None)
+    step: CompiledStep | str = "asked for" if loop == "python" else compiled_step_of(ctrl)
+    if commands is not None:
+        step = "commands are called per period"
+    elif streamed:
+        step = "the recording is streamed to disk"
+    if isinstance(step, CompiledStep):
+        signals = _run_compiled(step, plant, roads, n_steps, record, record_diagnostics, progress)
+        loop = "compiled"
+    else:
+        road_windows = RoadWindows(roads, n_steps, plant, ROAD_BLOCK_STEPS if streamed else None)
+        recorder = Recorder(record, n_steps, n, budget.spill_dir if streamed else None)
+        _run_python(ctrl, plant, road_windows, recorder, record_diagnostics, progress, commands)
+        signals = recorder.signals()
+        loop = f"python ({step})"
+    static = np.tile(np.array(cal.vehicle.static_tyre_load_n()), (n, 1))
+    return SimulationResult(
+        controller=ctrl.name if isinstance(controller, Controller) else controller,
+        road=roads[0].name,
+        t_s=np.arange(n_steps) * period,
+        signals=signals,
+        static_tyre_load_n=static,
+        settings={"duration_s": n_steps * period, "control_period_s": period, "n_cars": n, "loop": loop},
+    )
+
+
+def _run_compiled(
+    step: CompiledStep,
+    plant: FullCarPlant,
+    roads: Sequence[Road],
+    n_steps: int,
+    record: Sequence[str] | None,
+    record_diagnostics: bool,
+    progress: ProgressCallback | None,
+) -> dict[str, np.ndarray]:
+    """The run in the compiled loop (:mod:`frac.compiled_loop`): the signals :func:`_run_python` records."""
+    names = Recorder(record, 0, plant.n_cars).names  # checks the names like the Python loop
+    state_cols = [BODY_SIGNALS[nm] for nm in names if nm in BODY_SIGNALS]
+    fields = [OUTPUT_SIGNALS[nm] for nm in names if nm in OUTPUT_SIGNALS]
+    body_rows = [BODY_FIELDS.index(f) for f in fields if f in BODY_FIELDS]
+    corner_rows = [CORNER_FIELDS.index(f) for f in fields if f in CORNER_FIELDS]
+    rec = Recording(state_cols, body_rows, corner_rows, n_steps, plant.n_cars)
+    z_roads, road_of = road_heights(roads, n_steps, plant)
+    diagnostics = run_compiled(step, plant, z_roads, road_of, n_steps, rec, record_diagnostics and bool(names),
+                               progress)  # fmt: skip
+    out: dict[str, np.ndarray] = {}
+    counters = {"state": 0, "body": 0, "corner": 0}
+    for nm in names:
+        group = "state" if nm in BODY_SIGNALS else "body" if OUTPUT_SIGNALS[nm] in BODY_FIELDS else "corner"
+        out[nm] = getattr(rec, group)[counters[group]]
+        counters[group] += 1
+    return {**out, **diagnostics}
+
+
+def _run_python(
+    ctrl: Controller,
+    plant: FullCarPlant,
+    road_windows: RoadWindows,
+    recorder: Recorder,
+    record_diagnostics: bool,
+    progress: ProgressCallback | None,
+    commands: Callable[[int, Controller], None] | None,
+) -> None:
+    """The run one control period per Python iteration (any controller; ``commands`` between periods)."""
+    n = plant.n_cars
+    n_steps = road_windows.n_steps
     meas = (np.zeros((n, 4)), np.zeros((n, 4)), np.zeros((n, 4)))
     report_every = max(1, n_steps // 20)
     for k in range(n_steps):
@@ -294,31 +372,14 @@ def simulate(
         plant.step(u, z_half)
         if progress is not None and (k + 1) % report_every == 0:
             progress((k + 1) / n_steps)
-    static = np.tile(np.array(cal.vehicle.static_tyre_load_n()), (n, 1))
-    return SimulationResult(
-        controller=ctrl.name if isinstance(controller, Controller) else controller,
-        road=roads[0].name,
-        t_s=np.arange(n_steps) * period,
-        signals=recorder.signals(),
-        static_tyre_load_n=static,
-        settings={"duration_s": n_steps * period, "control_period_s": period, "n_cars": n},
-    )
 
 
-def stderr_progress(label: str, min_interval_s: float = 0.5) -> ProgressCallback:
-    """A progress callback printing ``label  42%`` to stderr, at most every ``min_interval_s``."""
-    last = [0.0]
-    start = time.perf_counter()
+def stderr_progress(label: str, min_interval_s: float = 0.5, simulated_s: float | None = None) -> ProgressCallback:
+    """A progress callback on stderr (:func:`frac.progress.progress_bar`: tqdm on a TTY, plain lines piped)."""
+    from frac.progress import compile_note, progress_bar
 
-    def report(fraction: float) -> None:
-        now = time.perf_counter()
-        if fraction >= 1.0 or now - last[0] >= min_interval_s:
-            last[0] = now
-            end = "\n" if fraction >= 1.0 else "\r"
-            sys.stderr.write(f"  {label:<28s} {fraction * 100:5.1f}%  {now - start:6.1f} s{end}")
-            sys.stderr.flush()
-
-    return report
+    compile_note()
+    return progress_bar(label, simulated_s)
 
 
 __all__ = [
