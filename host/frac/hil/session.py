@@ -92,6 +92,7 @@ class HilConfig:
     rt_priority: int = 0  # real time: SCHED_FIFO priority for the plant node (0: not asked)
     cpu: int | None = None  # real time: pin the plant node to this CPU (None: not asked)
     limits: Limits | None = None  # memory and time (frac.resources); None: the defaults, never streamed
+    xcp: Any = None  # frac.xcp.hil.XcpAttachment: the in-process ECU's XCP slave, a session, DAQ (--xcp-log)
 
     def resolved_ecu(self) -> str:
         default = {"virtual": "in-process", "socketcan": "process"}.get(self.interface, "external")
@@ -258,6 +259,10 @@ def run_hil(cal: Calibration, cfg: HilConfig) -> HilResult:
         )  # fmt: skip
         if isinstance(ecu, InProcessEcuNode):
             ecu.clock_us = node.sim_clock_us  # simulated time drives the in-process ECU's clock
+        if cfg.xcp is not None:
+            if not isinstance(ecu, InProcessEcuNode) or cfg.timing != "lockstep":
+                raise HilError("XCP in a HIL run needs the in-process ECU in lockstep timing")
+            cfg.xcp.attach(ecu, node)
         if isinstance(ecu, EcuProcess):
             t0 = time.perf_counter()
             ecu.start()
@@ -271,6 +276,8 @@ def run_hil(cal: Calibration, cfg: HilConfig) -> HilResult:
             node.run()
         finally:
             timings["run_s"] = time.perf_counter() - t0
+            if cfg.xcp is not None and cfg.xcp.attached:
+                cfg.xcp.finish()
     except BaseException as exc:
         error = exc
     finally:
