@@ -102,6 +102,8 @@ class Imperfections:
     - ``sprung_mass_scale``, ``pitch_inertia_scale``, ``roll_inertia_scale``: factors on the
       body's own mass and inertias (before any payload), e.g. for Monte-Carlo spreads of the
       build; ``tyre_stiffness_scale``: one factor on the four tyre rates.
+
+    The static tyre loads follow the plant's own mass and CG (:meth:`PlantParams.static_tyre_load_n`).
     """
 
     coulomb_friction_n: Corners = (0.0, 0.0, 0.0, 0.0)
@@ -150,12 +152,13 @@ class PlantParams:
     force_limit_n: float
     coulomb_friction_n: Corners = (0.0, 0.0, 0.0, 0.0)
     friction_regularising_speed_m_per_s: float = 0.01
+    gravity_m_per_s2: float = 9.81
     imperfections: Imperfections = field(default_factory=Imperfections, compare=False)
 
     def __post_init__(self) -> None:
         for name in ("sprung_mass_kg", "pitch_inertia_kg_m2", "roll_inertia_kg_m2", "cg_to_front_axle_m",
                      "cg_to_rear_axle_m", "cg_to_left_side_m", "cg_to_right_side_m", "force_limit_n",
-                     "friction_regularising_speed_m_per_s"):  # fmt: skip
+                     "friction_regularising_speed_m_per_s", "gravity_m_per_s2"):  # fmt: skip
             _check_scalar(name, getattr(self, name), positive=True)
         for name in ("unsprung_mass_kg", "stiffness_n_per_m", "tyre_stiffness_n_per_m"):
             _check_corners(name, getattr(self, name), positive=True)
@@ -199,8 +202,21 @@ class PlantParams:
             force_limit_n=calibration.actuator.force_limit_n,
             coulomb_friction_n=imp.coulomb_friction_n,
             friction_regularising_speed_m_per_s=imp.friction_regularising_speed_m_per_s,
+            gravity_m_per_s2=v.gravity_m_per_s2,
             imperfections=imp,
         )
+
+    def static_tyre_load_n(self) -> Corners:
+        """Static vertical tyre load of each corner of THIS car (N): its sprung share by the lever rule on its
+        own a, b, c, d, plus the unsprung mass, times g. With a payload or a scaled body this is the laden load,
+        which is what dynamic tyre-load ratios must be divided by."""
+        a, b = self.cg_to_front_axle_m, self.cg_to_rear_axle_m
+        c, d = self.cg_to_left_side_m, self.cg_to_right_side_m
+        front, rear, left, right = b / (a + b), a / (a + b), d / (c + d), c / (c + d)
+        m = self.sprung_mass_kg
+        share = (m * front * left, m * front * right, m * rear * left, m * rear * right)
+        g = self.gravity_m_per_s2
+        return tuple((s + mu) * g for s, mu in zip(share, self.unsprung_mass_kg, strict=True))  # type: ignore[return-value]
 
     @property
     def longitudinal_arm_m(self) -> Corners:
@@ -754,6 +770,10 @@ class FullCarPlant:
             out = PlantOutputs.empty(self.n_cars)
         record_outputs(self._state, self._road, self._command, self.params, out)
         return out
+
+    def static_tyre_load_n(self) -> np.ndarray:
+        """Static tyre loads (N, 4) N of every car as built (laden with its payload, scaled body)."""
+        return np.array([p.static_tyre_load_n() for p in self.variants])
 
     def energy_j(self) -> np.ndarray:
         """Mechanical energy (J) of each car, (N,), see :func:`mechanical_energy_j`."""
