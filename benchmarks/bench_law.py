@@ -53,13 +53,13 @@ def _float_ns_per_step(cal, frames: np.ndarray, n_cars: int) -> float:
         np.ascontiguousarray(np.broadcast_to(x[:, None], (x.shape[0], n_cars, 4))) for x in raw_to_physical(frames)
     )
     shape = (n_cars, 4)
-    q, rr, rho, s_int, force = (np.zeros(shape) for _ in range(5))
+    q, rr, b, rho, s_int, force = (np.zeros(shape) for _ in range(6))
     diag = np.zeros((*shape, len(DIAG_NAMES)))
     for k in range(50):  # warm-up and JIT
-        frac_law_step(params, MODE_FUZZY, d[k], r[k], v[k], q, rr, rho, s_int, force, diag)
+        frac_law_step(params, MODE_FUZZY, d[k], r[k], v[k], q, rr, b, rho, s_int, force, diag)
     t0 = time.perf_counter_ns()
     for k in range(d.shape[0]):
-        frac_law_step(params, MODE_FUZZY, d[k], r[k], v[k], q, rr, rho, s_int, force, diag)
+        frac_law_step(params, MODE_FUZZY, d[k], r[k], v[k], q, rr, b, rho, s_int, force, diag)
     return (time.perf_counter_ns() - t0) / (d.shape[0] * n_cars)
 
 

@@ -9,6 +9,7 @@
 const frac_params frac_default_params = {
     .version = FRAC_PARAMS_VERSION,
     .beta = 7146362, /* beta = 1 - exp(-T/tau0) = 0.00332778412849, Q1.31 */
+    .beta_c = 0, /* beta_c = 1 - exp(-2 pi f_c T) (damping split) = 0, Q1.31 */
     .tau = 80530637, /* tau0 = 0.300000000745 s, Q4.28 */
     .inv_tau = 55924053, /* 1/tau0 = 3.33333331347 1/s, Q8.24 */
     .sf1 = 6553600, /* SF1 = 100 1/s, Q16.16 */
@@ -28,7 +29,8 @@ const frac_params frac_default_params = {
     .s_max = 1073741824, /* S_max = 16 m, Q6.26 */
     .force_limit = 262144000, /* F_max = 4000 N, Q16.16 */
     .k0 = { 65536000, 65536000, 81920000, 81920000 }, /* K0 = 16000 N/m, Q20.12 (FL) */
-    .c0 = { 4915200, 4915200, 8192000, 8192000 }, /* C0 = 1200 N s/m, Q20.12 (FL) */
+    .c0 = { 4915200, 4915200, 8192000, 8192000 }, /* C0 below the damping split = 1200 N s/m, Q20.12 (FL) */
+    .c0_hi = { 4915200, 4915200, 8192000, 8192000 }, /* C0 above the damping split = 1200 N s/m, Q20.12 (FL) */
     .m0 = { 19065018, 16681891, 15887515, 13901576 }, /* M0 = 290.909088135 kg, Q16.16 (FL) */
     .eps_p = INT64_C(6755399441056), /* eps_p = 0.012, int64, 2^-49 */
     .fam_lambda = frac_fam_lambda,

@@ -14,7 +14,7 @@
  * Per step and corner (docs/control-law.md section 3, in this order):
  *   1. output from the states of the previous step (filters q, r; rho_hat; S),
  *   2. adaptation of rho_hat and S (not in passive mode),
- *   3. the reference filters q, r (in every mode).
+ *   3. the reference filters q, r and the damping-split filter b (in every mode).
  *
  * Edges: every intermediate that can leave its format saturates and ORs
  * FRAC_STATUS_SATURATED into the corner's sticky status; with the default
@@ -39,10 +39,10 @@ extern "C" {
 /* ------------------------------------------------------------------------ */
 
 /** Layout/semantics version of frac_params and the context structs (ABI). */
-#define FRAC_LAW_ABI_VERSION 1u
+#define FRAC_LAW_ABI_VERSION 2u
 
 /** frac_params.version must equal this (detects stale or foreign params). */
-#define FRAC_PARAMS_VERSION 0x46524101u /* "FRA" 1 */
+#define FRAC_PARAMS_VERSION 0x46524102u /* "FRA" 2: c0_hi, beta_c (damping split) */
 
 /** The corners, in the contract's order (every per-corner array of the library is indexed by these). */
 enum { FRAC_CORNER_FL = 0, FRAC_CORNER_FR = 1, FRAC_CORNER_RL = 2, FRAC_CORNER_RR = 3 };
@@ -139,6 +139,7 @@ typedef uint8_t frac_mode_t;
 typedef struct frac_params {
     uint32_t version;          /**< FRAC_PARAMS_VERSION */
     int32_t beta;              /**< beta = 1 - exp(-T/tau0), Q1.31 */
+    int32_t beta_c;            /**< beta_c = 1 - exp(-2 pi f_c T) of the damping split, Q1.31, in [0, 1); 0 = no split */
     int32_t tau;               /**< tau0, Q4.28 s */
     int32_t inv_tau;           /**< 1/tau0, Q8.24 1/s */
     int32_t sf1;               /**< SF1, Q16.16 1/s */
@@ -158,8 +159,10 @@ typedef struct frac_params {
     int32_t s_max;             /**< clamp of S, Q6.26 m */
     int32_t force_limit;       /**< F_max, Q16.16 N, an integer number of newtons <= FRAC_FORCE_RAW_MAX */
     int32_t k0[FRAC_N_CORNERS]; /**< K0 per corner, Q20.12 N/m */
-    int32_t c0[FRAC_N_CORNERS]; /**< C0 per corner, Q20.12 N s/m */
+    int32_t c0[FRAC_N_CORNERS]; /**< C0 per corner, below the damping split (on b = LPF(delta_dot)), Q20.12 N s/m */
+    int32_t c0_hi[FRAC_N_CORNERS]; /**< C0 above the damping split (on delta_dot - b), Q20.12 N s/m */
     int32_t m0[FRAC_N_CORNERS]; /**< M0 per corner, Q16.16 kg */
+    uint32_t reserved;         /**< 0: keeps eps_p on an 8-byte boundary without implicit padding */
     int64_t eps_p;             /**< eps_p in n*sigma's format (49 fraction bits) */
     const int32_t *fam_lambda; /**< FRAC_FAM_POINTS values of lambda(z), Q8.24 1/s */
     const int32_t *fam_kd;     /**< FRAC_FAM_POINTS values of K_D(z), Q18.14 N s/m */
@@ -191,6 +194,7 @@ typedef struct frac_corner {
     int32_t r;           /**< r = LPF(delta), Q1.31 m, see fixed-point.md */
     int32_t rho_hat;     /**< rho_hat, Q6.26, in [0, rho_hat_max], see fixed-point.md */
     int32_t s_int;       /**< S = int |sigma| dt, Q6.26 m, in [0, S_max], see fixed-point.md */
+    int32_t b;           /**< b = LPF_fc(delta_dot), body-band deflection rate, Q5.27 m/s, see fixed-point.md */
     frac_status_t status; /**< sticky FRAC_STATUS_* / FRAC_LAW_STATUS_* flags */
     /* diagnostics of the last step (before the state update) */
     int32_t sigma;       /**< sigma, Q6.26 m/s, see fixed-point.md */
@@ -244,7 +248,7 @@ int16_t frac_force_to_raw(int32_t force_q16);
 /**
  * frac_controller_init — bind params, zero every state, mode passive.
  *
- * States: q = r = 0, rho_hat = rho_hat(0), S = 0, diagnostics 0, statuses 0.
+ * States: q = r = b = 0, rho_hat = rho_hat(0), S = 0, diagnostics 0, statuses 0.
  * The params are checked (version, table pointers, the ranges listed in
  * docs/fixed-point.md "Parameters"); if they are refused, ctrl->params is
  * NULL, every step outputs 0 N, and FRAC_LAW_STATUS_BAD_PARAMS is returned

@@ -49,7 +49,7 @@ frac_status_t frac_params_check(const frac_params *p)
     if ((p == NULL) || (p->version != FRAC_PARAMS_VERSION) || (p->fam_lambda == NULL) || (p->fam_kd == NULL)) {
         return FRAC_LAW_STATUS_BAD_PARAMS;
     }
-    if ((p->beta <= 0) || (p->tau <= 0) || (p->inv_tau <= 0) || (p->sf1 <= 0) || (p->eps_d <= 0) ||
+    if ((p->beta <= 0) || (p->beta_c < 0) || (p->tau <= 0) || (p->inv_tau <= 0) || (p->sf1 <= 0) || (p->eps_d <= 0) ||
         (p->inv_eps_d <= 0) || (p->inv_eps_p <= 0) || (p->period <= 0) || (p->t_alpha1 < 0) ||
         (p->t_leak < 0) || (p->gamma <= 0) || (p->psi2_over_gamma < 0) || (p->b1 < 0) ||
         (p->rho_hat_initial < 0) || (p->rho_hat_max < p->rho_hat_initial) || (p->s_max <= 0) ||
@@ -65,7 +65,7 @@ frac_status_t frac_params_check(const frac_params *p)
         return FRAC_LAW_STATUS_BAD_PARAMS;
     }
     for (i = 0u; i < FRAC_N_CORNERS; i++) {
-        if ((p->k0[i] < 0) || (p->c0[i] < 0) || (p->m0[i] <= 0)) {
+        if ((p->k0[i] < 0) || (p->c0[i] < 0) || (p->c0_hi[i] < 0) || (p->m0[i] <= 0)) {
             return FRAC_LAW_STATUS_BAD_PARAMS;
         }
     }
@@ -97,6 +97,7 @@ void frac_corner_init(frac_corner *corner, const frac_params *params, uint8_t in
     corner->r = 0;
     corner->rho_hat = (params != NULL) ? params->rho_hat_initial : 0;
     corner->s_int = 0;
+    corner->b = 0;
     corner->status = FRAC_STATUS_OK;
     corner_clear_diagnostics(corner);
     corner->index = (index < FRAC_N_CORNERS) ? index : 0u;
@@ -136,6 +137,7 @@ void frac_corner_step(frac_corner *corner, const frac_params *p, frac_mode_t mod
     int32_t rho_d;     /* rho_d, Q16.16 N */
     int32_t sat_v;     /* a saturation function value, Q2.30 */
     int32_t sum;       /* an intermediate sum or difference, format stated at each use */
+    int32_t dd_hi;     /* delta_dot - b, the deflection rate above the damping split, Q5.27 m/s */
     int64_t u;         /* force accumulator, 2^-32 N */
     int64_t limit;     /* F_max, 2^-32 N */
     int64_t acc;
@@ -183,9 +185,14 @@ void frac_corner_step(frac_corner *corner, const frac_params *p, frac_mode_t mod
 
     /* ---- 5. force terms, each rounded once into 2^-32 N ----
      * Every product is <= 2^62 and every shift below is >= 7 bits, so each
-     * term is < 2^55 and the sum of the six cannot overflow int64. */
+     * term is < 2^55 and the sum of the seven cannot overflow int64.
+     * The nominal damper is split at f_c (docs/control-law.md section 3):
+     * C0 on the body band b = LPF(delta_dot), C0_hi on the rest delta_dot - b;
+     * |delta_dot|, |b| <= 3.28 m/s (raw range), so |delta_dot - b| < 6.6 fits Q5.27. */
+    dd_hi = frac_sub_sat_fast(delta_dot, corner->b, &st);
     u = frac_shr_rnd_i64_fast(frac_mul_wide_fast(p->k0[i], delta), 43u - FRAC_F_U);       /* K0 delta: Q20.12 * Q1.31 */
-    u += frac_shr_rnd_i64_fast(frac_mul_wide_fast(p->c0[i], delta_dot), 39u - FRAC_F_U);  /* C0 delta_dot: Q20.12 * Q5.27 */
+    u += frac_shr_rnd_i64_fast(frac_mul_wide_fast(p->c0[i], corner->b), 39u - FRAC_F_U);  /* C0 b: Q20.12 * Q5.27 */
+    u += frac_shr_rnd_i64_fast(frac_mul_wide_fast(p->c0_hi[i], dd_hi), 39u - FRAC_F_U);   /* C0_hi (delta_dot - b) */
     u += frac_shr_rnd_i64_fast(frac_mul_wide_fast(p->m0[i], xr_ddot), 40u - FRAC_F_U);    /* M0 xr_ddot: Q16.16 * Q8.24 */
     u += frac_shr_rnd_i64_fast(frac_mul_wide_fast(kd, sigma), 40u - FRAC_F_U);            /* K_D sigma: Q18.14 * Q6.26 */
 
@@ -288,6 +295,9 @@ void frac_corner_step(frac_corner *corner, const frac_params *p, frac_mode_t mod
     /* r: delta - r in Q2.30 (|delta - r| < 2 m); beta times it is 2^-61 -> Q1.31 */
     sum = frac_shr_rnd_sat32_fast((int64_t)delta - (int64_t)corner->r, 1u, &st); /* delta - r, Q2.30 m */
     corner->r = frac_add_sat_fast(corner->r, frac_shr_rnd_sat32_fast(frac_mul_wide_fast(p->beta, sum), 61u - FRAC_F_DELTA, &st), &st);
+    /* b: beta_c (Q1.31) * (delta_dot - b) (Q5.27) is 2^-58 -> increment rounded to Q5.27; b stays
+     * within the range of delta_dot (a convex combination), and b = 0 for ever when beta_c = 0. */
+    corner->b = frac_add_sat_fast(corner->b, frac_shr_rnd_sat32_fast(frac_mul_wide_fast(p->beta_c, dd_hi), 58u - FRAC_F_RATE, &st), &st);
 
     corner->status |= st;
 }
@@ -340,6 +350,7 @@ void frac_controller_reset(frac_controller *ctrl)
         frac_corner *c = &ctrl->corner[i];
         c->q = 0;
         c->r = 0;
+        c->b = 0;
         corner_clear_diagnostics(c);
     }
     frac_controller_reset_adaptation(ctrl);

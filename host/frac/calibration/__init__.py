@@ -17,6 +17,24 @@ from pathlib import Path
 from typing import Any
 
 DEFAULT_CALIBRATION_PATH = Path(__file__).with_name("default.toml")
+#: the calibrations shipped with FRAC, by name: ``--calibration comfort`` works from any directory
+#: (a file of that name in the working directory wins). docs/control-law.md section 6 compares them.
+PACKAGED_CALIBRATIONS = {
+    "default": DEFAULT_CALIBRATION_PATH,  # keeps the tyres on the road (issue 9)
+    "comfort": Path(__file__).with_name("comfort.toml"),  # the paper's law: best ride, spends road holding
+}
+
+
+def calibration_path(path: str | Path | None) -> Path:
+    """The file ``path`` names: a packaged calibration's name (``default``, ``comfort``) or a path."""
+    if path is None:
+        return DEFAULT_CALIBRATION_PATH
+    p = Path(path)
+    if str(path) in PACKAGED_CALIBRATIONS and not p.exists():
+        return PACKAGED_CALIBRATIONS[str(path)]
+    return p
+
+
 SCHEMA_VERSION = 1
 
 
@@ -133,6 +151,10 @@ class FracGains:
     constant_kd_n_s_per_m: float
     constant_lambda_per_s: float
     schedule: FuzzySchedule
+    #: C0 on the deflection rate above the damping split (docs/control-law.md §3); = C0 without a split
+    nominal_damping_above_split_n_s_per_m: tuple[float, float, float, float]
+    #: corner frequency f_c of the damping split, Hz; 0 = no split (C0 on the whole deflection rate)
+    damping_split_hz: float
 
 
 @dataclass(frozen=True)
@@ -217,7 +239,9 @@ class _Table:
             raise CalibrationError(f"'{self._key(name)}' must be >= 0, got {value!r}")
         return value
 
-    def corners(self, name: str, *, positive: bool = True) -> tuple[float, float, float, float]:
+    def corners(
+        self, name: str, *, positive: bool = True, non_negative: bool = False
+    ) -> tuple[float, float, float, float]:
         value = self.raw(name)
         if not isinstance(value, list) or len(value) != 4:
             raise CalibrationError(f"'{self._key(name)}' must be a list of 4 numbers (FL, FR, RL, RR)")
@@ -225,20 +249,22 @@ class _Table:
         for i, item in enumerate(value):
             if isinstance(item, bool) or not isinstance(item, (int, float)) or not math.isfinite(item):
                 raise CalibrationError(f"'{self._key(name)}[{i}]' must be a finite number, got {item!r}")
-            if positive and item <= 0.0:
+            if positive and not non_negative and item <= 0.0:
                 raise CalibrationError(f"'{self._key(name)}[{i}]' must be > 0, got {item!r}")
+            if non_negative and item < 0.0:
+                raise CalibrationError(f"'{self._key(name)}[{i}]' must be >= 0, got {item!r}")
             out.append(float(item))
         return (out[0], out[1], out[2], out[3])
 
     def corners_or(
-        self, name: str, keyword: str, default: tuple[float, float, float, float]
+        self, name: str, keyword: str, default: tuple[float, float, float, float], *, non_negative: bool = False
     ) -> tuple[float, float, float, float]:
         value = self.raw(name)
         if value == keyword:
             return default
         if isinstance(value, str):
             raise CalibrationError(f"'{self._key(name)}' must be \"{keyword}\" or a list of 4 numbers, got {value!r}")
-        return self.corners(name)
+        return self.corners(name, non_negative=non_negative)
 
     def triangles(self, name: str) -> dict[str, Triangle]:
         sets = self.table(name)
@@ -355,13 +381,30 @@ def _parse_frac(t: _Table, vehicle: Vehicle) -> FracGains:
         rho_hat_max=t.number("rho_hat_max", non_negative=True),
         rho_hat_leakage_per_s=t.number("rho_hat_leakage_per_s", non_negative=True),
         sigma_integral_max_m=t.number("sigma_integral_max_m", positive=True),
-        nominal_stiffness_n_per_m=t.corners_or("nominal_stiffness_n_per_m", "vehicle", vehicle.stiffness_n_per_m),
-        nominal_damping_n_s_per_m=t.corners_or("nominal_damping_n_s_per_m", "vehicle", vehicle.damping_n_s_per_m),
+        nominal_stiffness_n_per_m=t.corners_or(
+            "nominal_stiffness_n_per_m", "vehicle", vehicle.stiffness_n_per_m, non_negative=True
+        ),
+        nominal_damping_n_s_per_m=(
+            c0 := t.corners_or("nominal_damping_n_s_per_m", "vehicle", vehicle.damping_n_s_per_m, non_negative=True)
+        ),
         nominal_mass_kg=t.corners_or("nominal_mass_kg", "static-share", vehicle.static_sprung_share_kg()),
         constant_kd_n_s_per_m=t.number("constant_kd_n_s_per_m", positive=True),
         constant_lambda_per_s=t.number("constant_lambda_per_s", positive=True),
         schedule=_parse_schedule(t.table("schedule")),
+        nominal_damping_above_split_n_s_per_m=(
+            t.corners_or(
+                "nominal_damping_above_split_n_s_per_m", "vehicle", vehicle.damping_n_s_per_m, non_negative=True
+            )
+            if "nominal_damping_above_split_n_s_per_m" in t.data
+            else c0
+        ),
+        damping_split_hz=t.number("damping_split_hz", non_negative=True) if "damping_split_hz" in t.data else 0.0,
     )
+    if gains.damping_split_hz == 0.0 and gains.nominal_damping_above_split_n_s_per_m != c0:
+        raise CalibrationError(
+            "'frac.nominal_damping_above_split_n_s_per_m' differs from 'frac.nominal_damping_n_s_per_m' but "
+            "'frac.damping_split_hz' is 0 (no split): set a split frequency or make them equal"
+        )
     if gains.rho_hat_initial > gains.rho_hat_max:
         raise CalibrationError("'frac.rho_hat_initial' must not exceed 'frac.rho_hat_max'")
     t.check_unknown()
@@ -435,8 +478,9 @@ def parse_calibration(data: dict[str, Any], source: str = "<dict>") -> Calibrati
 
 
 def load_calibration(path: str | Path | None = None) -> Calibration:
-    """Load and validate a calibration TOML file (the packaged default when ``path`` is None)."""
-    p = Path(path) if path is not None else DEFAULT_CALIBRATION_PATH
+    """Load and validate a calibration TOML file (the packaged default when ``path`` is None; a packaged
+    calibration's name, see :data:`PACKAGED_CALIBRATIONS`)."""
+    p = calibration_path(path)
     try:
         text = p.read_text(encoding="utf-8")
     except FileNotFoundError:

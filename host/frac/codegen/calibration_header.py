@@ -27,7 +27,7 @@ from pathlib import Path
 from frac import can_contract as cc
 from frac.calibration import DEFAULT_CALIBRATION_PATH, Calibration, load_calibration
 from frac.codegen import REPO_ROOT
-from frac.controllers.reference import filter_coefficient
+from frac.controllers.reference import filter_coefficient, split_coefficient
 from frac.corners import CORNERS
 
 GENERATOR = "python -m frac.codegen.calibration_header"
@@ -36,8 +36,8 @@ HEADER_NAME = "frac_calibration.h"
 SOURCE_NAME = "frac_calibration.c"
 
 #: frac_params.version (FRAC_PARAMS_VERSION) and the ABI version of firmware/include/frac_law.h
-PARAMS_VERSION = 0x46524101
-ABI_VERSION = 1
+PARAMS_VERSION = 0x46524102
+ABI_VERSION = 2
 
 
 def _force_raw_max_n() -> int:
@@ -110,6 +110,7 @@ class LawConstants:
     """
 
     beta: int  # Q1.31
+    beta_c: int  # Q1.31
     tau: int  # Q4.28 s
     inv_tau: int  # Q8.24 1/s
     sf1: int  # Q16.16 1/s
@@ -130,6 +131,7 @@ class LawConstants:
     force_limit: int  # Q16.16 N
     k0: tuple[int, int, int, int]  # Q20.12 N/m
     c0: tuple[int, int, int, int]  # Q20.12 N s/m
+    c0_hi: tuple[int, int, int, int]  # Q20.12 N s/m
     m0: tuple[int, int, int, int]  # Q16.16 kg
     eps_p: int  # int64, 2^-49 (n sigma's format)
 
@@ -140,6 +142,7 @@ class LawConstants:
 #: physical meaning of each constant (for the generated comments and the docs): (expression, unit)
 DESCRIPTIONS: dict[str, tuple[str, str]] = {
     "beta": ("beta = 1 - exp(-T/tau0)", ""),
+    "beta_c": ("beta_c = 1 - exp(-2 pi f_c T) (damping split)", ""),
     "tau": ("tau0", "s"),
     "inv_tau": ("1/tau0", "1/s"),
     "sf1": ("SF1", "1/s"),
@@ -159,7 +162,8 @@ DESCRIPTIONS: dict[str, tuple[str, str]] = {
     "s_max": ("S_max", "m"),
     "force_limit": ("F_max", "N"),
     "k0": ("K0", "N/m"),
-    "c0": ("C0", "N s/m"),
+    "c0": ("C0 below the damping split", "N s/m"),
+    "c0_hi": ("C0 above the damping split", "N s/m"),
     "m0": ("M0", "kg"),
     "eps_p": ("eps_p", ""),
 }
@@ -167,6 +171,7 @@ DESCRIPTIONS: dict[str, tuple[str, str]] = {
 #: fraction bits of each constant
 CONSTANT_BITS: dict[str, int] = {
     "beta": F["FRAC_F_BETA"],
+    "beta_c": F["FRAC_F_BETA"],
     "tau": F["FRAC_F_XT"],
     "inv_tau": F["FRAC_F_ACC"],
     "sf1": F["FRAC_F_N"],
@@ -187,6 +192,7 @@ CONSTANT_BITS: dict[str, int] = {
     "force_limit": F["FRAC_F_N"],
     "k0": F["FRAC_F_K0"],
     "c0": F["FRAC_F_K0"],
+    "c0_hi": F["FRAC_F_K0"],
     "m0": F["FRAC_F_N"],
     "eps_p": F["FRAC_F_M"],
 }
@@ -228,6 +234,13 @@ def law_constants(cal: Calibration) -> LawConstants:
         raise FirmwareParamError(f"frac.eps_d = {g.eps_d:g} is below the Q6.26 resolution")
     constants = LawConstants(
         beta=_fixed32("beta (from T and frac.reference_time_constant_s)", filter_coefficient(T, tau), F["FRAC_F_BETA"]),
+        beta_c=_fixed32(
+            "beta_c (from T and frac.damping_split_hz)",
+            split_coefficient(T, g.damping_split_hz),
+            F["FRAC_F_BETA"],
+            lo=0.0,
+            hi=1.0 - 2.0**-31,
+        ),
         tau=_fixed32("frac.reference_time_constant_s", tau, F["FRAC_F_XT"]),
         inv_tau=_fixed32("1/frac.reference_time_constant_s", 1.0 / tau, F["FRAC_F_ACC"]),
         sf1=_fixed32("frac.schedule.SF1_per_s", g.schedule.SF1_per_s, F["FRAC_F_N"], lo=0.0),
@@ -248,6 +261,9 @@ def law_constants(cal: Calibration) -> LawConstants:
         force_limit=_fixed32("actuator.force_limit_n", f_max, F["FRAC_F_N"]),
         k0=_corners("frac.nominal_stiffness_n_per_m", g.nominal_stiffness_n_per_m, F["FRAC_F_K0"]),
         c0=_corners("frac.nominal_damping_n_s_per_m", g.nominal_damping_n_s_per_m, F["FRAC_F_K0"]),
+        c0_hi=_corners(
+            "frac.nominal_damping_above_split_n_s_per_m", g.nominal_damping_above_split_n_s_per_m, F["FRAC_F_K0"]
+        ),
         m0=_corners("frac.nominal_mass_kg", g.nominal_mass_kg, F["FRAC_F_N"]),
         eps_p=to_fixed(g.eps_p, F["FRAC_F_M"]),
     )
@@ -288,7 +304,7 @@ def render_header(cal: Calibration) -> str:
             " * @brief The default calibration as the integer parameters of the fixed-point law.",
             " *",
             " * Every value is computed in Python from the calibration TOML (round half up into the format",
-            " * of docs/fixed-point.md, \"Parameters\"); see frac_calibration.c for the physical values.",
+            ' * of docs/fixed-point.md, "Parameters"); see frac_calibration.c for the physical values.',
             " */",
             "#ifndef FRAC_CALIBRATION_H",
             "#define FRAC_CALIBRATION_H",

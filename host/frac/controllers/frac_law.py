@@ -15,7 +15,7 @@ from numba import njit
 from frac import current_name
 from frac.calibration import Calibration
 from frac.controllers.base import Controller, ControllerError
-from frac.controllers.reference import filter_coefficient, tracking_errors
+from frac.controllers.reference import filter_coefficient, split_coefficient, tracking_errors
 from frac.corners import N_CORNERS
 from frac.fam import ScheduleFam, dense_lookup, new_scratch, schedule_eval, schedule_input
 
@@ -43,6 +43,7 @@ class FracLawParams(NamedTuple):
     period_s: float
     tau_s: float
     beta: float
+    beta_c: float  # damping-split low-pass, 1 - exp(-2 pi f_c T); 0 = no split
     eps_d: float
     eps_p: float
     alpha1: float
@@ -57,7 +58,8 @@ class FracLawParams(NamedTuple):
     constant_kd: float
     constant_lambda: float
     K0: np.ndarray  # (4,) N/m
-    C0: np.ndarray  # (4,) N s/m
+    C0: np.ndarray  # (4,) N s/m, on the body band b = LPF_fc(delta_dot)
+    C0_hi: np.ndarray  # (4,) N s/m, on delta_dot - b
     M0: np.ndarray  # (4,) kg
     sf1: float
     sf2_lambda: float
@@ -84,6 +86,7 @@ class FracLawParams(NamedTuple):
             period_s=T,
             tau_s=g.reference_time_constant_s,
             beta=filter_coefficient(T, g.reference_time_constant_s),
+            beta_c=split_coefficient(T, g.damping_split_hz),
             eps_d=g.eps_d,
             eps_p=g.eps_p,
             alpha1=g.alpha1,
@@ -99,6 +102,7 @@ class FracLawParams(NamedTuple):
             constant_lambda=g.constant_lambda_per_s,
             K0=np.array(g.nominal_stiffness_n_per_m),
             C0=np.array(g.nominal_damping_n_s_per_m),
+            C0_hi=np.array(g.nominal_damping_above_split_n_s_per_m),
             M0=np.array(g.nominal_mass_kg),
             sf1=sched.sf1_per_s,
             sf2_lambda=sched.sf2_lambda,
@@ -144,6 +148,7 @@ def frac_law_step(
     v: np.ndarray,
     q: np.ndarray,
     r: np.ndarray,
+    b: np.ndarray,
     rho_hat: np.ndarray,
     sigma_int: np.ndarray,
     force: np.ndarray,
@@ -182,7 +187,8 @@ def frac_law_step(
             n_yr = np.sqrt(d * d + dd * dd + xr_ddot * xr_ddot)
             w = n_yr * abs(sigma)
             rho = rho_hat[k, i]
-            u_nominal = p.K0[i] * d + p.C0[i] * dd + p.M0[i] * xr_ddot
+            b_i = b[k, i]
+            u_nominal = p.K0[i] * d + p.C0[i] * b_i + p.C0_hi[i] * (dd - b_i) + p.M0[i] * xr_ddot
             u_p = rho * n_yr * _sat(n_yr * sigma / p.eps_p)
             e_s = np.exp(-p.gamma * sigma_int[k, i])
             rho_d = p.B1 * abs(sigma) + (p.psi * p.psi / p.gamma) * (e_s - e_s * e_s)
@@ -218,6 +224,7 @@ def frac_law_step(
                 sigma_int[k, i] = s_new if s_new < p.sigma_integral_max_m else p.sigma_integral_max_m
             q[k, i] += p.beta * (vi - q[k, i])
             r[k, i] += p.beta * (d - r[k, i])
+            b[k, i] = b_i + p.beta_c * (dd - b_i)
 
 
 DIAG_NAMES = (
@@ -251,6 +258,7 @@ class FracController(Controller):
         shape = (self.n_cars, N_CORNERS)
         self.q = np.zeros(shape)
         self.r = np.zeros(shape)
+        self.b = np.zeros(shape)  # body-band deflection rate (damping split)
         self.rho_hat = np.full(shape, self.params.rho_hat_initial)
         self.sigma_integral = np.zeros(shape)
         self._force = np.zeros(shape)
@@ -269,6 +277,7 @@ class FracController(Controller):
     def reset(self) -> None:
         self.q[:] = 0.0
         self.r[:] = 0.0
+        self.b[:] = 0.0
         self.reset_adaptation()
 
     def step(
@@ -283,6 +292,7 @@ class FracController(Controller):
             upper_velocity_m_s,
             self.q,
             self.r,
+            self.b,
             self.rho_hat,
             self.sigma_integral,
             self._force,

@@ -17,6 +17,11 @@ def filter_coefficient(period_s: float, time_constant_s: float) -> float:
     return 1.0 - math.exp(-period_s / time_constant_s)
 
 
+def split_coefficient(period_s: float, split_hz: float) -> float:
+    """β_c = 1 − exp(−2π f_c T) of the damping-split low-pass (docs/control-law.md §3); 0 when f_c = 0 (no split)."""
+    return 0.0 if split_hz == 0.0 else 1.0 - math.exp(-2.0 * math.pi * split_hz * period_s)
+
+
 @njit(cache=True, inline="always")
 def tracking_errors(
     delta: float, delta_dot: float, v: float, q: float, r: float, tau: float

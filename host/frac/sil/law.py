@@ -67,6 +67,7 @@ _DIAG_FIELDS = {
 _STATE_FIELDS = {
     "q": ("q_m_s", F["FRAC_F_QV"]),
     "r": ("r_m", F["FRAC_F_DELTA"]),
+    "b": ("b_m_s", F["FRAC_F_RATE"]),
     "rho_hat": ("rho_hat", F["FRAC_F_SIGMA"]),
     "s_int": ("sigma_integral_m", F["FRAC_F_SIGMA"]),
 }
