@@ -8,13 +8,13 @@
 
 const frac_params frac_default_params = {
     .version = FRAC_PARAMS_VERSION,
-    .beta = 7146362, /* beta = 1 - exp(-T/tau0) = 0.00332778412849, Q1.31 */
-    .beta_c = 0, /* beta_c = 1 - exp(-2 pi f_c T) (damping split) = 0, Q1.31 */
-    .tau = 80530637, /* tau0 = 0.300000000745 s, Q4.28 */
-    .inv_tau = 55924053, /* 1/tau0 = 3.33333331347 1/s, Q8.24 */
+    .beta = 3406000, /* beta = 1 - exp(-T/tau0) = 0.00158604234457, Q1.31 */
+    .beta_c = 303497678, /* beta_c = 1 - exp(-2 pi f_c T) (damping split) = 0.141327119432, Q1.31 */
+    .tau = 169114337, /* tau0 = 0.629999998957 s, Q4.28 */
+    .inv_tau = 26630502, /* 1/tau0 = 1.5873016119 1/s, Q8.24 */
     .sf1 = 6553600, /* SF1 = 100 1/s, Q16.16 */
-    .constant_lambda = 125829120, /* lambda (constant-gains mode) = 7.5 1/s, Q8.24 */
-    .constant_kd = 19660800, /* K_D (constant-gains mode) = 1200 N s/m, Q18.14 */
+    .constant_lambda = 297627812, /* lambda (constant-gains mode) = 17.7400000095 1/s, Q8.24 */
+    .constant_kd = 5349376, /* K_D (constant-gains mode) = 326.5 N s/m, Q18.14 */
     .eps_d = 805306, /* eps_d = 0.0119999945164 m/s, Q6.26 */
     .inv_eps_d = 5461333, /* 1/eps_d = 83.3333282471 s/m, Q16.16 */
     .inv_eps_p = 5461333, /* 1/eps_p = 83.3333282471, Q16.16 */
@@ -28,9 +28,9 @@ const frac_params frac_default_params = {
     .rho_hat_max = 1677721600, /* rho_hat_max = 25, Q6.26 */
     .s_max = 1073741824, /* S_max = 16 m, Q6.26 */
     .force_limit = 262144000, /* F_max = 4000 N, Q16.16 */
-    .k0 = { 65536000, 65536000, 81920000, 81920000 }, /* K0 = 16000 N/m, Q20.12 (FL) */
-    .c0 = { 4915200, 4915200, 8192000, 8192000 }, /* C0 below the damping split = 1200 N s/m, Q20.12 (FL) */
-    .c0_hi = { 4915200, 4915200, 8192000, 8192000 }, /* C0 above the damping split = 1200 N s/m, Q20.12 (FL) */
+    .k0 = { 0, 0, 0, 0 }, /* K0 = 0 N/m, Q20.12 (FL) */
+    .c0 = { 403046, 403046, 671744, 671744 }, /* C0 below the damping split = 98.3999023438 N s/m, Q20.12 (FL) */
+    .c0_hi = { 3868262, 3868262, 6447104, 6447104 }, /* C0 above the damping split = 944.399902344 N s/m, Q20.12 (FL) */
     .m0 = { 19065018, 16681891, 15887515, 13901576 }, /* M0 = 290.909088135 kg, Q16.16 (FL) */
     .eps_p = INT64_C(6755399441056), /* eps_p = 0.012, int64, 2^-49 */
     .fam_lambda = frac_fam_lambda,

@@ -19,8 +19,8 @@
 #include <cmocka.h>
 
 #include "frac_calibration.h"
-#include "frac_fam_tables.h"
 #include "frac_law.h"
+#include "frac_paper_params.h"
 #include "frac_test_util.h"
 /* frac_fixed.h's _fast variants are tested against their exact siblings here
  * (and, in test_law_mul16, with the Cortex-M0+ multiply path FRAC_MUL16) */
@@ -29,7 +29,10 @@
 #define Q30 1073741824.0
 #define Q16 65536.0
 
-static const frac_params *P = &frac_default_params;
+/* The paper's law (comfort.toml, generated into tests/vectors/frac_paper_params.c): the hand
+ * calculations and Table 1 nodes below are its numbers. The default calibration is held by the
+ * closed-loop vectors (tests/python, Cortex-M suites) and by the extreme-input test at the end. */
+static const frac_params *P = &frac_paper_params;
 
 static double q_to(int64_t v, int frac_bits)
 {
@@ -174,17 +177,17 @@ static void test_fam_lookup_exact_at_every_node(void **state)
     (void)state;
     for (k = 0u; k < FRAC_FAM_POINTS; k++) {
         const int32_t z = (int32_t)((int64_t)k * (1 << 23) - (1 << 30)); /* z_k = -1 + 2k/256 */
-        assert_int_equal(frac_fam_lookup(frac_fam_lambda, z), frac_fam_lambda[k]);
-        assert_int_equal(frac_fam_lookup(frac_fam_kd, z), frac_fam_kd[k]);
+        assert_int_equal(frac_fam_lookup(P->fam_lambda, z), P->fam_lambda[k]);
+        assert_int_equal(frac_fam_lookup(P->fam_kd, z), P->fam_kd[k]);
     }
     /* Table 1 at the nodes that fire one rule fully: PB/NB -> (M, M), Z -> (VB, VS) */
-    assert_int_equal(frac_fam_lambda[0], 5 << 24);
-    assert_int_equal(frac_fam_lambda[128], 10 << 24);
-    assert_int_equal(frac_fam_lambda[256], 5 << 24);
-    assert_int_equal(frac_fam_kd[0], 1600 << 14);
-    assert_int_equal(frac_fam_kd[128], 800 << 14);
-    assert_int_equal(frac_fam_kd[64], 1200 << 14); /* z = -0.5: NS -> (B, S) */
-    assert_int_equal(frac_fam_lambda[192], (int32_t)(7.5 * (1 << 24)));
+    assert_int_equal(P->fam_lambda[0], 5 << 24);
+    assert_int_equal(P->fam_lambda[128], 10 << 24);
+    assert_int_equal(P->fam_lambda[256], 5 << 24);
+    assert_int_equal(P->fam_kd[0], 1600 << 14);
+    assert_int_equal(P->fam_kd[128], 800 << 14);
+    assert_int_equal(P->fam_kd[64], 1200 << 14); /* z = -0.5: NS -> (B, S) */
+    assert_int_equal(P->fam_lambda[192], (int32_t)(7.5 * (1 << 24)));
 }
 
 static void test_fam_lookup_interpolates_exactly_between_nodes(void **state)
@@ -200,38 +203,38 @@ static void test_fam_lookup_interpolates_exactly_between_nodes(void **state)
     }
     for (i = 0; i < 200000; i++) {
         const int32_t z = (int32_t)(test_rng_u32(&rng) % (1u << 31)) - (1 << 30);
-        const int32_t got = frac_fam_lookup(frac_fam_lambda, z);
-        const int32_t got_kd = frac_fam_lookup(frac_fam_kd, z);
+        const int32_t got = frac_fam_lookup(P->fam_lambda, z);
+        const int32_t got_kd = frac_fam_lookup(P->fam_kd, z);
         const int64_t u = (int64_t)z + (1 << 30);
         const int64_t exact_lin = 600 * (int64_t)(1 << 23) * 2 + 3 * u * 2; /* 2^24 * t(u) */
-        assert_int_equal(got, ref_lookup(frac_fam_lambda, z));
-        assert_int_equal(got_kd, ref_lookup(frac_fam_kd, z));
+        assert_int_equal(got, ref_lookup(P->fam_lambda, z));
+        assert_int_equal(got_kd, ref_lookup(P->fam_kd, z));
         /* round half up of t(u) = (2^24 t) / 2^24 */
         assert_int_equal(frac_fam_lookup(linear, z), (int32_t)((exact_lin + (1 << 23)) >> 24));
         /* between the two neighbouring nodes */
         {
             const uint32_t kk = (uint32_t)(u >> 23);
-            const int32_t t0 = frac_fam_lambda[kk];
-            const int32_t t1 = frac_fam_lambda[kk + 1u];
+            const int32_t t0 = P->fam_lambda[kk];
+            const int32_t t1 = P->fam_lambda[kk + 1u];
             const int32_t lo = (t0 < t1) ? t0 : t1;
             const int32_t hi = (t0 < t1) ? t1 : t0;
             assert_true((got >= lo) && (got <= hi));
         }
     }
     /* midpoint of the first interval: (t0 + t1) / 2 rounded half up */
-    assert_int_equal(frac_fam_lookup(frac_fam_kd, -(1 << 30) + (1 << 22)),
-                     (int32_t)(((int64_t)frac_fam_kd[0] + frac_fam_kd[1] + 1) >> 1));
+    assert_int_equal(frac_fam_lookup(P->fam_kd, -(1 << 30) + (1 << 22)),
+                     (int32_t)(((int64_t)P->fam_kd[0] + P->fam_kd[1] + 1) >> 1));
 }
 
 static void test_fam_lookup_clamps_at_both_ends(void **state)
 {
     (void)state;
-    assert_int_equal(frac_fam_lookup(frac_fam_lambda, INT32_MAX), frac_fam_lambda[256]);
-    assert_int_equal(frac_fam_lookup(frac_fam_lambda, (1 << 30) + 1), frac_fam_lambda[256]);
-    assert_int_equal(frac_fam_lookup(frac_fam_lambda, INT32_MIN), frac_fam_lambda[0]);
-    assert_int_equal(frac_fam_lookup(frac_fam_kd, -(1 << 30) - 12345), frac_fam_kd[0]);
-    assert_int_equal(frac_fam_lookup(frac_fam_kd, (1 << 30) - 1), /* just inside: interpolated, not past t[256] */
-                     ref_lookup(frac_fam_kd, (1 << 30) - 1));
+    assert_int_equal(frac_fam_lookup(P->fam_lambda, INT32_MAX), P->fam_lambda[256]);
+    assert_int_equal(frac_fam_lookup(P->fam_lambda, (1 << 30) + 1), P->fam_lambda[256]);
+    assert_int_equal(frac_fam_lookup(P->fam_lambda, INT32_MIN), P->fam_lambda[0]);
+    assert_int_equal(frac_fam_lookup(P->fam_kd, -(1 << 30) - 12345), P->fam_kd[0]);
+    assert_int_equal(frac_fam_lookup(P->fam_kd, (1 << 30) - 1), /* just inside: interpolated, not past t[256] */
+                     ref_lookup(P->fam_kd, (1 << 30) - 1));
 }
 
 /* ---- z: the saturated-division rule ---------------------------------------- */
@@ -640,6 +643,12 @@ static void test_bad_params_and_bad_mode_are_refused(void **state)
     bad = frac_default_params;
     bad.fam_kd = NULL;
     assert_int_equal(frac_params_check(&bad), FRAC_LAW_STATUS_BAD_PARAMS);
+    bad = frac_default_params;
+    bad.beta_c = -1; /* the damping-split low-pass coefficient is in [0, 1) */
+    assert_int_equal(frac_params_check(&bad), FRAC_LAW_STATUS_BAD_PARAMS);
+    bad = frac_default_params;
+    bad.c0_hi[3] = -1;
+    assert_int_equal(frac_params_check(&bad), FRAC_LAW_STATUS_BAD_PARAMS);
     assert_int_equal(frac_params_check(&frac_default_params), FRAC_STATUS_OK);
     init_mode(&c, FRAC_MODE_CONSTANT_GAINS);
     assert_int_equal(frac_controller_set_mode(&c, 7u), FRAC_LAW_STATUS_BAD_MODE);
@@ -648,7 +657,13 @@ static void test_bad_params_and_bad_mode_are_refused(void **state)
 }
 
 /* Extreme raw inputs for many steps: bounded output, documented flags only, states in range. */
-static void test_extreme_raw_inputs_for_many_steps(void **state)
+/*
+ * 60 000 steps of full-scale, sign-flipping and random raw frames with params p. With
+ * arith_clear, no intermediate may leave its format (the paper's parameters: the ranges of
+ * docs/fixed-point.md hold at full scale); otherwise an intermediate may saturate, and then it
+ * must say so (FRAC_STATUS_SATURATED) while every output and state stays in its documented range.
+ */
+static void extreme_raw_inputs(const frac_params *p, int arith_clear)
 {
     static const int16_t ext[] = { INT16_MIN, INT16_MAX, 0, -1, 1 };
     frac_controller c;
@@ -659,8 +674,8 @@ static void test_extreme_raw_inputs_for_many_steps(void **state)
     uint32_t i;
     uint32_t j;
     long n_limited = 0;
-    (void)state;
-    init_mode(&c, FRAC_MODE_FUZZY);
+    assert_int_equal(frac_controller_init(&c, p), FRAC_STATUS_OK);
+    assert_int_equal(frac_controller_set_mode(&c, FRAC_MODE_FUZZY), FRAC_STATUS_OK);
     for (k = 0; k < 60000; k++) {
         const long phase = k / 10000;
         for (i = 0u; i < 4u; i++) {
@@ -689,14 +704,14 @@ static void test_extreme_raw_inputs_for_many_steps(void **state)
         step_raw(&c, (const int16_t(*)[3])raw, out);
         for (i = 0u; i < 4u; i++) {
             const frac_corner *cc = &c.corner[i];
-            assert_true((out[i].force >= -P->force_limit) && (out[i].force <= P->force_limit));
+            assert_true((out[i].force >= -p->force_limit) && (out[i].force <= p->force_limit));
             assert_true((out[i].force_raw >= -4000) && (out[i].force_raw <= 4000));
             n_limited += out[i].saturated;
             /* documented state ranges (docs/fixed-point.md): q in +-3.2768 m/s, r in +-0.16384 m */
             assert_true((cc->q >= -1759218605) && (cc->q <= 1759218605));
             assert_true((cc->r >= -351843721) && (cc->r <= 351843721));
-            assert_true((cc->rho_hat >= 0) && (cc->rho_hat <= P->rho_hat_max));
-            assert_true((cc->s_int >= 0) && (cc->s_int <= P->s_max));
+            assert_true((cc->rho_hat >= 0) && (cc->rho_hat <= p->rho_hat_max));
+            assert_true((cc->s_int >= 0) && (cc->s_int <= p->s_max));
             assert_true((cc->z >= -(1 << 30)) && (cc->z <= (1 << 30)));
         }
     }
@@ -708,11 +723,29 @@ static void test_extreme_raw_inputs_for_many_steps(void **state)
         assert_true((st & FRAC_LAW_STATUS_FORCE_LIMITED) != 0u);
         assert_true((st & FRAC_LAW_STATUS_RHO_LIMITED) != 0u);
         assert_true((st & FRAC_LAW_STATUS_S_LIMITED) != 0u);
-        /* no intermediate left its format: the ranges of docs/fixed-point.md hold at full scale */
-        assert_true((st & FRAC_STATUS_ARITH_MASK) == 0u);
-        assert_int_equal(c.corner[i].rho_hat, P->rho_hat_max);
-        assert_int_equal(c.corner[i].s_int, P->s_max);
+        if (arith_clear != 0) {
+            /* no intermediate left its format: the ranges of docs/fixed-point.md hold at full scale */
+            assert_true((st & FRAC_STATUS_ARITH_MASK) == 0u);
+        }
+        assert_int_equal(c.corner[i].rho_hat, p->rho_hat_max);
+        assert_int_equal(c.corner[i].s_int, p->s_max);
     }
+}
+
+static void test_extreme_raw_inputs_for_many_steps(void **state)
+{
+    (void)state;
+    extreme_raw_inputs(&frac_paper_params, 1);
+}
+
+/* The default calibration (tau0 = 0.63 s, lambda up to 23.7 1/s): sigma = x_tilde_dot + lambda
+ * x_tilde leaves Q6.26 (+-32 m/s) when the upper-end velocity sits at full scale (3.28 m/s) for
+ * seconds, a state no car reaches (docs/fixed-point.md); it saturates, flags, and the output
+ * stays within +-F_max. */
+static void test_extreme_raw_inputs_for_many_steps_default_calibration(void **state)
+{
+    (void)state;
+    extreme_raw_inputs(&frac_default_params, 0);
 }
 
 /* Inputs set directly (not from raw) at the int32 extremes: still no UB, bounded output. */
@@ -762,6 +795,7 @@ int main(void)
         cmocka_unit_test(test_reset_adaptation_keeps_filters),
         cmocka_unit_test(test_bad_params_and_bad_mode_are_refused),
         cmocka_unit_test(test_extreme_raw_inputs_for_many_steps),
+        cmocka_unit_test(test_extreme_raw_inputs_for_many_steps_default_calibration),
         cmocka_unit_test(test_int32_extreme_inputs_saturate_with_flags),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);

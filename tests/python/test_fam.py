@@ -13,7 +13,8 @@ skfuzzy = pytest.importorskip("skfuzzy")
 
 @pytest.fixture(scope="module")
 def cal():
-    return load_calibration()
+    """The paper's Table 1 (comfort.toml): the default calibration flattens the K_D sets."""
+    return load_calibration("comfort")
 
 
 @pytest.fixture(scope="module")

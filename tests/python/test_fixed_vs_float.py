@@ -49,9 +49,10 @@ def float_runs() -> dict[str, SimulationResult]:
 
 
 def test_fam_tables_match_exact_mamdani_within_half_percent_of_span():
-    fam = ScheduleFam.from_calibration(CAL.frac.schedule)
+    paper = load_calibration("comfort")  # Table 1's sets (the default flattens K_D's)
+    fam = ScheduleFam.from_calibration(paper.frac.schedule)
     lib = law_library()
-    params = make_params(CAL)
+    params = make_params(paper)
     z = np.linspace(-1.0, 1.0, 100_001)
     z_q30 = np.ascontiguousarray(np.rint(z * 2**30), dtype=np.int32)
     lam_q = np.zeros_like(z_q30)
@@ -85,8 +86,10 @@ def _open_loop(run: SimulationResult) -> dict[str, np.ndarray]:
     n_steps, n_cars = raw.shape[:2]
     ref = FracController(CAL, n_cars)
     fix = FixedFracController(CAL, n_cars)
-    out = {k: np.zeros((n_steps, n_cars, 4)) for k in ("u_ref", "u_fix", "unsat_ref", "unsat_fix", "sigma_ref",
-                                                        "sigma_fix", "rho_ref", "rho_fix")}
+    out = {
+        k: np.zeros((n_steps, n_cars, 4))
+        for k in ("u_ref", "u_fix", "unsat_ref", "unsat_fix", "sigma_ref", "sigma_fix", "rho_ref", "rho_fix")
+    }
     for k in range(n_steps):
         out["u_ref"][k] = ref.step(d[k], dd[k], v[k])
         out["u_fix"][k] = fix.step_raw(raw[k])

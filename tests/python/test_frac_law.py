@@ -12,7 +12,8 @@ from hypothesis import strategies as st
 from frac.calibration import load_calibration
 from frac.controllers import FracController
 
-CAL = load_calibration()
+CAL = load_calibration("comfort")  # the paper's law: eqs. 3-15 with no damping split
+DEFAULT = load_calibration()
 T = CAL.timing.control_period_s
 TAU = CAL.frac.reference_time_constant_s
 
@@ -152,3 +153,43 @@ def test_output_bounded_and_states_in_range_for_any_finite_input(samples):
         assert np.all(np.isfinite(u))
         assert np.all((ctrl.rho_hat >= 0) & (ctrl.rho_hat <= CAL.frac.rho_hat_max))
         assert np.all((ctrl.sigma_integral >= 0) & (ctrl.sigma_integral <= CAL.frac.sigma_integral_max_m))
+
+
+def _split_run(cal, n: int = 4000, f_hz: float = 9.0):  # type: ignore[no-untyped-def]
+    """Deflection rate a sine at f_hz (deflection its integral, v = 0), one car: forces and the state b."""
+    t = np.arange(n) * cal.timing.control_period_s
+    dd = 0.1 * np.sin(2 * math.pi * f_hz * t)
+    d = 0.1 / (2 * math.pi * f_hz) * (1 - np.cos(2 * math.pi * f_hz * t))
+    ctrl = FracController(cal, mode="constant-gains")
+    forces, b = np.zeros((n, 4)), np.zeros((n, 4))
+    for k in range(n):
+        b[k] = ctrl.b[0]
+        z = np.zeros((1, 4))
+        forces[k] = ctrl.step(np.full((1, 4), d[k]), np.full((1, 4), dd[k]), z)[0]
+    return dd, forces, b
+
+
+def test_damping_split_state_is_the_first_order_low_pass_of_the_deflection_rate():
+    g = DEFAULT.frac
+    assert g.damping_split_hz > 0.0
+    for f_hz in (2.0, 24.25, 60.0):
+        dd, _, b = _split_run(DEFAULT, f_hz=f_hz)
+        tail = slice(len(dd) // 2, None)
+        gain = np.sqrt(np.mean(b[tail, 0] ** 2) / np.mean(dd[tail] ** 2))
+        expected = 1.0 / math.sqrt(1.0 + (f_hz / g.damping_split_hz) ** 2)
+        assert gain == pytest.approx(expected, rel=0.02), f_hz  # ZOH discretisation: < 1 % at 60 Hz
+
+
+def test_damping_split_with_equal_dampings_is_no_split_and_f_c_0_is_the_paper_law():
+    import dataclasses
+
+    c_veh = DEFAULT.vehicle.damping_n_s_per_m
+    equal = dataclasses.replace(DEFAULT, frac=dataclasses.replace(
+        DEFAULT.frac, nominal_damping_n_s_per_m=c_veh, nominal_damping_above_split_n_s_per_m=c_veh))  # fmt: skip
+    no_split = dataclasses.replace(equal, frac=dataclasses.replace(equal.frac, damping_split_hz=0.0))
+    _, f_equal, b_equal = _split_run(equal)
+    _, f_none, b_none = _split_run(no_split)
+    assert np.max(np.abs(b_equal)) > 0.01 and np.all(b_none == 0.0)  # the filter runs only with a split
+    np.testing.assert_allclose(f_equal, f_none, rtol=0, atol=1e-9)  # C0 b + C0 (dd - b) = C0 dd
+    _, f_default, _ = _split_run(DEFAULT)
+    assert np.max(np.abs(f_default - f_equal)) > 10.0  # and the default's split does change the force

@@ -169,8 +169,11 @@ def test_runtime_parameters_equal_the_generated_default():
     assert _generated_table("frac_fam_kd") == list(t.kd_q14)
     # a few constants by value
     assert c["force_limit"] == 4000 << 16
-    assert c["beta"] == round((1 - np.exp(-1e-3 / 0.3)) * 2**31)
-    assert c["k0"] == (16000 << 12, 16000 << 12, 20000 << 12, 20000 << 12)
+    g = CAL.frac
+    assert c["beta"] == round((1 - np.exp(-1e-3 / g.reference_time_constant_s)) * 2**31)
+    assert c["beta_c"] == round((1 - np.exp(-2 * np.pi * g.damping_split_hz * 1e-3)) * 2**31) > 0
+    assert c["k0"] == tuple(round(k * 2**12) for k in g.nominal_stiffness_n_per_m)
+    assert c["c0_hi"] == tuple(round(x * 2**12) for x in g.nominal_damping_above_split_n_s_per_m)
 
 
 def test_generated_files_are_reproducible_and_up_to_date(capsys):

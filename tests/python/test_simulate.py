@@ -6,6 +6,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
+from frac.calibration import load_calibration
 from frac.frf.closed_loop import measure_frequency_response
 from frac.linear_model import LinearFullCar
 from frac.road import make_road
@@ -15,9 +16,12 @@ LIMIT_N = 4000.0
 
 
 @pytest.fixture(scope="module")
-def ramp_metrics(calibration):
-    road = make_road("ramp", calibration.vehicle)
-    return {c: simulate(calibration, c, road, road.default_duration_s).metrics() for c in ("passive", "flc", "frac")}
+def ramp_metrics():
+    """The paper's claims on the ramp are claims about the paper's law: comfort.toml. The default
+    calibration trades some of this ramp comfort for road holding (tests/python/test_road_holding.py)."""
+    paper = load_calibration("comfort")
+    road = make_road("ramp", paper.vehicle)
+    return {c: simulate(paper, c, road, road.default_duration_s).metrics() for c in ("passive", "flc", "frac")}
 
 
 @pytest.mark.parametrize("key", ["bounce_acc_rms_m_s2", "pitch_acc_rms_rad_s2", "roll_acc_rms_rad_s2",
@@ -29,7 +33,7 @@ def test_frac_attenuates_body_motion_more_than_passive_and_flc_on_the_ramp(ramp_
     assert frac < 0.7 * passive, (frac, passive)
 
 
-def test_frac_on_the_ramp_has_no_overshoot_no_gap_loss_no_chattering(ramp_metrics, calibration):
+def test_frac_on_the_ramp_has_no_overshoot_no_gap_loss_no_chattering(ramp_metrics):
     m = ramp_metrics["frac"]
     height = 0.05
     assert m["bounce_peak_m"] <= height * 1.02  # the passive car overshoots by ~40 %

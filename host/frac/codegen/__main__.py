@@ -9,6 +9,7 @@
 * firmware/ports/cortex-m/suites/frac_target_vectors.{c,h}
                                                 closed-loop float runs of the default calibration
                                                 (frac.codegen.target_vectors: on-target law vectors)
+* tests/vectors/frac_paper_params.{c,h}         from comfort.toml (the paper's law, for tests/c/test_law.c)
 
 ``python -m frac.codegen --check`` regenerates everything in memory (the codec in a temporary
 directory) and exits 1 with one line naming the stale files; nothing is written.
@@ -22,7 +23,7 @@ import tempfile
 from pathlib import Path
 
 from frac.calibration import CalibrationError, load_calibration
-from frac.codegen import REPO_ROOT, calibration_header, codec, codec_vectors, fam_tables, target_vectors
+from frac.codegen import REPO_ROOT, calibration_header, codec, codec_vectors, fam_tables, paper_params, target_vectors
 
 
 def _relative(path: Path) -> str:
@@ -43,6 +44,7 @@ def all_outputs() -> dict[Path, str]:
     files.update(fam_tables.outputs(cal))
     files.update(calibration_header.outputs(cal))
     files.update(target_vectors.outputs(cal))
+    files.update(paper_params.outputs())
     return files
 
 

@@ -338,7 +338,6 @@ def _comment(name: str, value: int) -> str:
 
 
 def render_source(cal: Calibration) -> str:
-    c = law_constants(cal)
     lines = [
         "/**",
         f" * @file {SOURCE_NAME}",
@@ -347,9 +346,16 @@ def render_source(cal: Calibration) -> str:
         '#include "frac_calibration.h"',
         '#include "frac_fam_tables.h"',
         "",
-        "const frac_params frac_default_params = {",
-        "    .version = FRAC_PARAMS_VERSION,",
+        *params_initializer(cal, "frac_default_params", "frac_fam_lambda", "frac_fam_kd"),
+        "",
     ]
+    return first_line(cal) + "\n".join(lines)
+
+
+def params_initializer(cal: Calibration, symbol: str, lambda_table: str, kd_table: str) -> list[str]:
+    """C lines defining ``const frac_params <symbol>`` for ``cal``, pointing at the two named FAM tables."""
+    c = law_constants(cal)
+    lines = [f"const frac_params {symbol} = {{", "    .version = FRAC_PARAMS_VERSION,"]
     for name, value in c.as_dict().items():
         if isinstance(value, tuple):
             items = ", ".join(str(v) for v in value)
@@ -358,13 +364,8 @@ def render_source(cal: Calibration) -> str:
             lines.append(f"    .{name} = INT64_C({value}), {_comment(name, value)}")
         else:
             lines.append(f"    .{name} = {value}, {_comment(name, value)}")
-    lines += [
-        "    .fam_lambda = frac_fam_lambda,",
-        "    .fam_kd = frac_fam_kd,",
-        "};",
-        "",
-    ]
-    return first_line(cal) + "\n".join(lines)
+    lines += [f"    .fam_lambda = {lambda_table},", f"    .fam_kd = {kd_table},", "};"]
+    return lines
 
 
 def outputs(cal: Calibration | None = None, out_dir: Path = OUT_DIR) -> dict[Path, str]:

@@ -71,8 +71,8 @@ def fam_tables(cal: Calibration) -> FamTables:
     return FamTables(tuple(lam), tuple(kd))
 
 
-def _array(name: str, values: tuple[int, ...], comment: str) -> list[str]:
-    lines = [f"/* {comment} */", f"const int32_t {name}[FRAC_FAM_POINTS] = {{"]
+def _array(name: str, values: tuple[int, ...], comment: str, storage: str = "") -> list[str]:
+    lines = [f"/* {comment} */", f"{storage}const int32_t {name}[FRAC_FAM_POINTS] = {{"]
     for i in range(0, len(values), 6):
         lines.append("    " + ", ".join(f"{v}" for v in values[i : i + 6]) + ",")
     lines.append("};")
@@ -118,7 +118,6 @@ def render_header(cal: Calibration) -> str:
 
 
 def render_source(cal: Calibration) -> str:
-    t = fam_tables(cal)
     s = cal.frac.schedule
     lines = [
         "/**",
@@ -127,23 +126,33 @@ def render_source(cal: Calibration) -> str:
         " */",
         '#include "frac_fam_tables.h"',
         "",
+        *table_arrays(cal, "frac_fam_lambda", "frac_fam_kd"),
+    ]
+    return first_line(cal, GENERATOR) + "\n".join(lines)
+
+
+def table_arrays(cal: Calibration, lambda_name: str, kd_name: str, storage: str = "") -> list[str]:
+    """C lines defining the two tables of ``cal`` under the given names (``storage``: e.g. ``"static "``)."""
+    t = fam_tables(cal)
+    return [
         *_array(
-            "frac_fam_lambda",
+            lambda_name,
             t.lambda_q24,
             f"lambda(z_k) in Q8.24 1/s: {t.lambda_q24[0] / 2**LAMBDA_BITS:g} at z = -1, "
             f"{t.lambda_q24[FAM_POINTS // 2] / 2**LAMBDA_BITS:g} at z = 0, "
             f"{t.lambda_q24[-1] / 2**LAMBDA_BITS:g} at z = 1",
+            storage,
         ),
         "",
         *_array(
-            "frac_fam_kd",
+            kd_name,
             t.kd_q14,
             f"K_D(z_k) in Q18.14 N s/m: {t.kd_q14[0] / 2**KD_BITS:g} at z = -1, "
             f"{t.kd_q14[FAM_POINTS // 2] / 2**KD_BITS:g} at z = 0, {t.kd_q14[-1] / 2**KD_BITS:g} at z = 1",
+            storage,
         ),
         "",
     ]
-    return first_line(cal, GENERATOR) + "\n".join(lines)
 
 
 def outputs(cal: Calibration | None = None, out_dir: Path = OUT_DIR) -> dict[Path, str]:
