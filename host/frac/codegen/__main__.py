@@ -10,6 +10,8 @@
                                                 closed-loop float runs of the default calibration
                                                 (frac.codegen.target_vectors: on-target law vectors)
 * tests/vectors/frac_paper_params.{c,h}         from comfort.toml (the paper's law, for tests/c/test_law.c)
+* docs/calibration.md (the plausibility table)  from frac.calibration.limits and the default calibration
+                                                (frac.codegen.calibration_doc)
 
 ``python -m frac.codegen --check`` regenerates everything in memory (the codec in a temporary
 directory) and exits 1 with one line naming the stale files; nothing is written.
@@ -23,7 +25,16 @@ import tempfile
 from pathlib import Path
 
 from frac.calibration import CalibrationError, load_calibration
-from frac.codegen import REPO_ROOT, calibration_header, codec, codec_vectors, fam_tables, paper_params, target_vectors
+from frac.codegen import (
+    REPO_ROOT,
+    calibration_doc,
+    calibration_header,
+    codec,
+    codec_vectors,
+    fam_tables,
+    paper_params,
+    target_vectors,
+)
 
 
 def _relative(path: Path) -> str:
@@ -45,6 +56,7 @@ def all_outputs() -> dict[Path, str]:
     files.update(calibration_header.outputs(cal))
     files.update(target_vectors.outputs(cal))
     files.update(paper_params.outputs())
+    files.update(calibration_doc.outputs())
     return files
 
 
@@ -55,7 +67,8 @@ def main(argv: list[str] | None = None) -> int:
     args = parser.parse_args(argv)
     try:
         files = all_outputs()
-    except (codec.CodecGenerationError, calibration_header.FirmwareParamError, CalibrationError) as exc:
+    except (codec.CodecGenerationError, calibration_header.FirmwareParamError, CalibrationError,
+            calibration_doc.CalibrationDocError) as exc:  # fmt: skip
         print(f"python -m frac.codegen: {exc}", file=sys.stderr)
         return 1
     if args.check:

@@ -43,8 +43,9 @@ from frac.corners import CORNERS
 from frac.frf.estimators import SineDwellEstimate, sine_dwell
 from frac.frf.grid import adaptive_start_grid, log_grid, merge, refinement_points
 from frac.plant import Imperfections
+from frac.resources import Estimate, Limits
 from frac.road import make_road
-from frac.simulate import ProgressCallback, simulate
+from frac.simulate import ProgressCallback, estimate_simulation, simulate
 
 EXCITATION_OUTPUTS: dict[str, dict[str, str]] = {
     "heave": {
@@ -56,14 +57,6 @@ EXCITATION_OUTPUTS: dict[str, dict[str, str]] = {
     "roll": {"roll_acc_rad_s2": "roll acceleration / road (rad/s² per m)"},
 }
 EXCITATIONS = tuple(EXCITATION_OUTPUTS)
-_RECORD = (
-    "bounce_m",
-    "bounce_acc_m_s2",
-    "pitch_acc_rad_s2",
-    "roll_acc_rad_s2",
-    "dynamic_tyre_force_n",
-    "road_height_m",
-)
 #: dwells whose durations differ by at most this factor share a batch
 BATCH_DURATION_RATIO = 1.5
 
@@ -71,6 +64,14 @@ BATCH_DURATION_RATIO = 1.5
 def default_frequencies_hz(f_min: float = 0.5, f_max: float = 20.0, per_octave: int = 4) -> np.ndarray:
     """Logarithmically spaced frequencies, ``per_octave`` points per octave, endpoints included."""
     return log_grid(f_min, f_max, per_octave)
+
+
+#: the signals a sine dwell records (the outputs of EXCITATION_OUTPUTS and the road)
+RECORDED = (
+    "bounce_m", "bounce_acc_m_s2", "pitch_acc_rad_s2", "roll_acc_rad_s2", "dynamic_tyre_force_n", "road_height_m"
+)  # fmt: skip
+SETTLE_S = 4.0
+PERIODS = 6
 
 
 def dwell_amplitude_m(f_hz: float, amplitude_m: float, max_road_velocity_m_s: float) -> float:
@@ -84,8 +85,8 @@ class DwellSettings:
 
     amplitude_m: float = 0.01
     max_road_velocity_m_s: float = 0.1
-    settle_s: float = 4.0
-    periods: int = 6
+    settle_s: float = SETTLE_S
+    periods: int = PERIODS
 
     def duration_s(self, f_hz: float) -> float:
         return self.settle_s + self.periods / f_hz
@@ -180,8 +181,11 @@ def run_dwells(
     settings: DwellSettings = DwellSettings(),
     *,
     progress: ProgressCallback | None = None,
+    limits: Limits | None = None,
 ) -> list[dict[str, SineDwellEstimate]]:
-    """The sine-dwell estimate of every output of each case's excitation, one car per case, few batches."""
+    """The sine-dwell estimate of every output of each case's excitation, one car per case, few batches.
+
+    ``limits``: memory and time of each batch (:mod:`frac.resources`; default: the defaults)."""
     for c in cases:
         _check(c.excitation)
     estimates: list[dict[str, SineDwellEstimate]] = [{} for _ in cases]
@@ -208,9 +212,10 @@ def run_dwells(
             roads,
             settings.duration_s(members[-1].frequency_hz),
             imperfections=variants,
-            record=_RECORD,
+            record=RECORDED,
             record_diagnostics=False,
             progress=step,
+            limits=limits,
         )
         for car, i in enumerate(group):
             estimates[i] = _estimate(result, car, cases[i], settings)
@@ -248,6 +253,57 @@ def _response(
     )
 
 
+def _curve_keys(excitations: Sequence[str], payloads_kg: Sequence[float]) -> list[tuple[str, float]]:
+    for e in excitations:
+        _check(e)
+    return [(e, float(p)) for p in payloads_kg for e in excitations]
+
+
+def _start_grids(
+    cal: Calibration,
+    keys: Sequence[tuple[str, float]],
+    f_min_hz: float,
+    f_max_hz: float,
+    per_octave: float,
+    refine_modes: bool,
+) -> dict[tuple[str, float], np.ndarray]:
+    return {
+        k: adaptive_start_grid(
+            cal, f_min_hz, f_max_hz, per_octave, refine_modes=refine_modes, imperfections=Imperfections(payload_kg=k[1])
+        )
+        for k in keys
+    }
+
+
+def estimate_first_pass(
+    cal: Calibration,
+    excitations: Sequence[str],
+    *,
+    f_min_hz: float = 0.5,
+    f_max_hz: float = 20.0,
+    per_octave: float = 6.0,
+    payloads_kg: Sequence[float] = (0.0,),
+    refine_modes: bool = True,
+    settings: DwellSettings = DwellSettings(),
+) -> tuple[int, Estimate]:
+    """Points per curve (the most of any curve) and needs of pass 0 of :func:`measure_frequency_responses`
+    for one controller: memory of its largest batch, time of all its batches (refinement passes add to it)."""
+    keys = _curve_keys(excitations, payloads_kg)
+    grids = _start_grids(cal, keys, f_min_hz, f_max_hz, per_octave, refine_modes)
+    cases = [DwellCase(k[0], float(f), k[1]) for k in keys for f in grids[k]]
+    batches = [
+        estimate_simulation(cal, settings.duration_s(cases[g[-1]].frequency_hz), len(g), len(g), RECORDED, False)
+        for g in _batches(cases, settings)
+    ]
+    largest = max(batches, key=lambda e: e.ram_bytes)
+    need = Estimate(
+        what=f"the first pass of {len(cases)} sine dwells in {len(batches)} batch(es)", n_steps=largest.n_steps,
+        n_cars=len(cases), recorded_bytes=largest.recorded_bytes, road_bytes=largest.road_bytes,
+        other_bytes=largest.other_bytes, seconds=sum(e.seconds for e in batches),
+    )  # fmt: skip
+    return max(len(g) for g in grids.values()), need
+
+
 def measure_frequency_responses(
     cal: Calibration,
     controller: str,
@@ -263,30 +319,26 @@ def measure_frequency_responses(
     max_step_deg: float = 10.0,
     settings: DwellSettings = DwellSettings(),
     progress: ProgressCallback | None = None,
+    limits: Limits | None = None,
 ) -> dict[tuple[str, float], FrequencyResponse]:
     """Responses of ``controller`` for every (excitation, payload) on an adaptive grid (:mod:`frac.frf.grid`).
 
     Pass 0 measures the log skeleton plus the points across the passive modes (of the car with
     that payload); each further pass measures the midpoints where the previous curves step by
     more than ``max_step_db`` or ``max_step_deg``. Each pass is one :func:`run_dwells` call for all
-    curves together. Returns ``{(excitation, payload_kg): FrequencyResponse}``.
+    curves together. Returns ``{(excitation, payload_kg): FrequencyResponse}``. ``limits`` bound each
+    batch's memory and time (:mod:`frac.resources`).
     """
-    for e in excitations:
-        _check(e)
-    keys = [(e, float(p)) for p in payloads_kg for e in excitations]
+    keys = _curve_keys(excitations, payloads_kg)
     points: dict[tuple[str, float], dict[float, dict[str, SineDwellEstimate]]] = {k: {} for k in keys}
-    todo = {
-        k: adaptive_start_grid(
-            cal, f_min_hz, f_max_hz, per_octave, refine_modes=refine_modes, imperfections=Imperfections(payload_kg=k[1])
-        )
-        for k in keys
-    }
+    todo = _start_grids(cal, keys, f_min_hz, f_max_hz, per_octave, refine_modes)
     for n in range(passes + 1):
         cases = [DwellCase(k[0], float(f), k[1]) for k in keys for f in todo[k]]
         if not cases:
             break
         step = _scaled_progress(progress, n / (passes + 1), 1.0 / (passes + 1))
-        for case, est in zip(cases, run_dwells(cal, controller, cases, settings, progress=step), strict=True):
+        estimates = run_dwells(cal, controller, cases, settings, progress=step, limits=limits)
+        for case, est in zip(cases, estimates, strict=True):
             points[(case.excitation, case.payload_kg)][case.frequency_hz] = est
         if n == passes:
             break
@@ -309,15 +361,16 @@ def measure_frequency_response(
     *,
     amplitude_m: float = 0.01,
     max_road_velocity_m_s: float = 0.1,
-    settle_s: float = 4.0,
-    periods: int = 6,
+    settle_s: float = SETTLE_S,
+    periods: int = PERIODS,
     payload_kg: float = 0.0,
     progress: ProgressCallback | None = None,
+    limits: Limits | None = None,
 ) -> FrequencyResponse:
     """Sine-dwell gains and phases of the outputs of ``excitation`` for ``controller`` on the given frequencies."""
     _check(excitation)
     settings = DwellSettings(amplitude_m, max_road_velocity_m_s, settle_s, periods)
     freqs = [float(f) for f in np.asarray(frequencies_hz, dtype=np.float64)]
     cases = [DwellCase(excitation, f, payload_kg) for f in freqs]
-    estimates = run_dwells(cal, controller, cases, settings, progress=progress)
+    estimates = run_dwells(cal, controller, cases, settings, progress=progress, limits=limits)
     return _response(controller, excitation, payload_kg, dict(zip(freqs, estimates, strict=True)), settings)
