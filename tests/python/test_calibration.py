@@ -103,7 +103,8 @@ def test_the_cases_of_issue_13_are_one_line_naming_key_value_and_range(changes: 
          "frac.psi^2/frac.gamma (psi = 100, gamma = 0.01) = 1e+06 does not fit"),
         # lambda scaled by SF2_lambda beyond Q8.24 (the FAM table builder's check)
         ({"frac.schedule.SF2_lambda": 10.0}, "gives lambda = 2000, outside Q8.24"),
-        ({"frac.schedule.SF2_KD": 100.0}, "gives K_D = 160000, outside Q18.14"),
+        ({"frac.schedule.SF2_KD": 100.0, "frac.schedule.kd_sets.M": [1200.0, 1600.0, 2000.0]},
+             "gives K_D = 160000, outside Q18.14"),
         # light wheels and hard dampers: the plant's RK4 step is unstable at 1 kHz with one sub-step
         ({"vehicle.unsprung_mass_kg": [5.0] * 4, "vehicle.damping_n_s_per_m": [100000.0] * 4},
          "'timing.plant_substeps' = 1 at 'timing.control_rate_hz' = 1000 Hz: RK4 step"),
