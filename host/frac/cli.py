@@ -196,10 +196,10 @@ def _load(args: argparse.Namespace) -> Calibration:
     return load_calibration(args.calibration)
 
 
-def _progress(label: str, quiet: bool):
+def _progress(label: str, quiet: bool, simulated_s: float | None = None):
     from frac.simulate import stderr_progress
 
-    return None if quiet else stderr_progress(label)
+    return None if quiet else stderr_progress(label, simulated_s=simulated_s)
 
 
 def _finite(value: float, option: str, *, lo: float = 0.0, hi: float = math.inf, low_ok: bool = False) -> float:
@@ -283,13 +283,14 @@ def _cmd_simulate(args: argparse.Namespace) -> int:
         share = replace(limits, max_memory_bytes=limits.max_memory_bytes / len(controllers),
                         spill_dir=rd.spill_dir() if mode == "disk" else None)  # fmt: skip
         _note_plan(need, mode)
-        print(f"road {road.describe()}, {duration:g} s, controllers: {', '.join(controllers)}", file=sys.stderr)
+        if not args.quiet:
+            print(f"road {road.describe()}, {duration:g} s, controllers: {', '.join(controllers)}", file=sys.stderr)
         results = []
         metrics: dict[str, dict[str, float]] = {}
         for i, name in enumerate(controllers):
             t0 = time.perf_counter()
             result = simulate(cal, name, road, duration, imperfections=imperfections,
-                              progress=_progress(name, args.quiet), limits=share)  # fmt: skip
+                              progress=_progress(name, args.quiet, duration), limits=share)  # fmt: skip
             wall = time.perf_counter() - t0
             results.append(result)
             metrics[name] = result.metrics()
@@ -390,7 +391,8 @@ def _cmd_frf(args: argparse.Namespace) -> int:
                     j = int(np.argmax(g))
                     cells.append(f"{c.label} {20 * np.log10(g[j]):.1f} dB @ {c.frequencies_hz[j]:.2f} Hz")
                 print(f"  {out_name:28s} " + "; ".join(cells))
-    print(f"\nwrote {out_dir / 'frf.json'} and plots to {out_dir}")
+    plots = "" if args.no_plots else f" and {len(args.excitation)} plots"
+    print(f"\nwrote {out_dir / 'frf.json'}{plots} to {out_dir}")
     return 0
 
 
@@ -542,22 +544,26 @@ def _cmd_compare(args: argparse.Namespace) -> int:
         _finite(args.tolerance, "--tolerance", low_ok=True)
     left, left_series = _load_run_dir(args.a, args.allow_incomplete)
     right, right_series = _load_run_dir(args.b, args.allow_incomplete)
-    common = [name for name in left if name in right]
-    if not common:
-        raise CliError(f"no controller is in both {args.a} and {args.b}")
+    from frac.pairing import pair_controllers
+
+    pairs, notes = pair_controllers(left, right)
+    if not pairs:
+        raise CliError(f"no controller is in both {args.a} ({', '.join(left)}) and {args.b} ({', '.join(right)})")
+    for note in notes:
+        print(f"frac: note: {note}", file=sys.stderr)
     worst = 0.0
-    for name in common:
-        table = {f"{name} ({args.a.name})": left[name], f"{name} ({args.b.name})": right[name]}
+    for name, rname in pairs:
+        table = {f"{name} ({args.a.name})": left[name], f"{rname} ({args.b.name})": right[rname]}
         print(metrics_table(table, HEADLINE_KEYS))
         rel = [
-            abs(right[name][k] - left[name][k]) / abs(left[name][k])
+            abs(right[rname][k] - left[name][k]) / abs(left[name][k])
             for k in HEADLINE_KEYS
-            if math.isfinite(left[name].get(k, math.nan)) and math.isfinite(right[name].get(k, math.nan))
+            if math.isfinite(left[name].get(k, math.nan)) and math.isfinite(right[rname].get(k, math.nan))
             and abs(left[name][k]) > 1e-9
         ]  # fmt: skip
         worst = max([worst, *rel])
-        if name in left_series and name in right_series:
-            for line in _series_difference(left_series[name], right_series[name]):
+        if name in left_series and rname in right_series:
+            for line in _series_difference(left_series[name], right_series[rname]):
                 print(line)
         print()
     print(f"largest relative difference of a headline metric: {worst * 100:.3g} %")
@@ -578,24 +584,37 @@ def _cmd_hil(args: argparse.Namespace) -> int:
     from dataclasses import replace
 
     from frac.hil import HilConfig, HilError, HilRunError, parse_fault, parse_tester_action, run_hil
+    from frac.hil.bus import BusOptions, parse_bus_kwargs
     from frac.hil.results import hil_metrics, write_hil_results
     from frac.report import metrics_table
     from frac.sil.library import SilError
 
+    if not 0.0 <= args.max_missed <= 100.0:
+        raise CliError(f"--max-missed is a percentage 0..100, got {args.max_missed:g}")
     cal = _load(args)
     road, duration = _road_and_duration(args, cal)
     if args.external_ecu and args.ecu is not None:
         raise CliError("--ecu PATH starts frac-ecu; --external-ecu uses one already on the bus: give one of them")
     ecu_kind = "external" if args.external_ecu else ("process" if args.ecu is not None else None)
     _finite(args.response_timeout, "--response-timeout", hi=3600.0)
+    if args.log_start is not None:
+        _finite(args.log_start, "--log-start", low_ok=True, hi=4102444800.0)  # up to 2100-01-01
+    if not args.fd:
+        raise CliError("--no-fd: every frame of the contract (dbc/frac.dbc) is CAN FD; use an adapter that has it")
+    try:
+        bus_options = BusOptions(args.bitrate, args.data_bitrate, parse_bus_kwargs(args.bus_kwargs))
+    except HilError as exc:
+        raise CliError(str(exc)) from None
     log_path = None if args.log_format == "none" else args.out / "bus"
     cfg = HilConfig(
         road=road, duration_s=duration, interface=args.interface, channel=args.channel, ecu=ecu_kind,
+        bus_options=bus_options, log_start_s=args.log_start,
         ecu_path=args.ecu, reference=args.reference, timing=args.timing, time_scale=args.time_scale,
         response_timeout_s=args.response_timeout, faults=[parse_fault(f) for f in args.fault or ()],
         tester=[parse_tester_action(t) for t in args.tester or ()], imperfections=_imperfections(args),
-        log_path=log_path, log_format=args.log_format, progress=_progress("hil", args.quiet),
+        log_path=log_path, log_format=args.log_format, progress=_progress("hil", args.quiet, duration),
         stop=interrupts.stop_requested(), limits=limits_of(args, spill_dir=args.out),
+        rt_priority=args.rt_priority, cpu=args.cpu,
     )  # fmt: skip
     mode = cfg.check(cal)  # every option, fault window and the resources, before the folder is touched
     if args.calibration is not None and cfg.resolved_ecu() == "process":
@@ -607,8 +626,9 @@ def _cmd_hil(args: argparse.Namespace) -> int:
             assert cfg.limits is not None
             cfg = replace(cfg, limits=replace(cfg.limits, spill_dir=rd.spill_dir()))
         _note_plan(cfg.estimate(cal), mode)
-        print(f"road {road.describe()}, {duration:g} s, {cfg.timing}, {cfg.interface}:{cfg.channel}, ECU "
-              f"{cfg.resolved_ecu()}", file=sys.stderr)  # fmt: skip
+        if not args.quiet:
+            print(f"road {road.describe()}, {duration:g} s, {cfg.timing}, {cfg.interface}:{cfg.channel}, ECU "
+                  f"{cfg.resolved_ecu()}", file=sys.stderr)  # fmt: skip
         try:
             result = run_hil(cal, cfg)
         except HilRunError as exc:
@@ -637,6 +657,10 @@ def _cmd_hil(args: argparse.Namespace) -> int:
     log = f", bus log {result.bus_log}" if result.bus_log else ""
     print(f"wrote {out_dir / 'metrics.json'}, {out_dir / 'hil.json'}, time series ({args.format}){log} and "
           f"{sum(p.suffix == '.png' for p in written)} plots to {out_dir}")  # fmt: skip
+    verdict = None if result.realtime is None else result.realtime.verdict(args.max_missed / 100.0)
+    if verdict is not None:
+        print(f"frac: {verdict}", file=sys.stderr)
+        return 1
     return 0
 
 
@@ -696,7 +720,7 @@ def _add_simulate_parser(sub: Any, controllers_help: str) -> None:
     p.add_argument("--out", type=Path, default=Path("results/simulate"), metavar="DIR", help="output folder")
     p.add_argument("--format", choices=("npz", "csv"), default="npz", help="time-series file format")
     p.add_argument("--no-plots", action="store_true", help="skip the PNG plots")
-    p.add_argument("--quiet", action="store_true", help="no progress output")
+    p.add_argument("--quiet", action="store_true", help="nothing on stderr but errors and warnings (no progress)")
     _add_calibration_option(p)
     _add_plant_options(p)
     add_results_options(p)
@@ -740,7 +764,7 @@ def _add_frf_parser(sub: Any) -> None:
                    help="cap on road velocity amplitude 2 pi f A")  # fmt: skip
     p.add_argument("--out", type=Path, default=Path("results/frf"), metavar="DIR", help="output folder")
     p.add_argument("--no-plots", action="store_true", help="skip the PNG plots")
-    p.add_argument("--quiet", action="store_true", help="no progress output")
+    p.add_argument("--quiet", action="store_true", help="nothing on stderr but errors and warnings (no progress)")
     _add_calibration_option(p)
     add_results_options(p)
     p.set_defaults(func=_cmd_frf)
@@ -758,7 +782,7 @@ def _add_sweep_parser(sub: Any) -> None:
     p.add_argument("--payload-kg", default="0,100,200,300,400", metavar="LIST", help="payloads, kg, comma-separated")
     _add_road_options(p, speed=False)
     p.add_argument("--out", type=Path, default=Path("results/sweep"), metavar="DIR", help="output folder")
-    p.add_argument("--quiet", action="store_true", help="no progress output")
+    p.add_argument("--quiet", action="store_true", help="nothing on stderr but errors and warnings (no progress)")
     _add_calibration_option(p)
     add_results_options(p)
     p.set_defaults(func=_cmd_sweep)
@@ -798,8 +822,27 @@ def _add_hil_parser(sub: Any) -> None:
         ),
         formatter_class=argparse.ArgumentDefaultsHelpFormatter,
     )
-    p.add_argument("--interface", choices=("virtual", "socketcan"), default="virtual", help="python-can interface")
-    p.add_argument("--channel", default="vcan0", help="CAN channel (socketcan: a CAN FD interface, mtu 72)")
+    from frac.hil.bus import INTERFACES
+
+    bus = p.add_argument_group("CAN bus (python-can; adapters and bench wiring: docs/hil.md)")
+    bus.add_argument("--interface", choices=INTERFACES, default="virtual", metavar="NAME",
+                     help="python-can interface: virtual, socketcan, pcan, kvaser, vector, gs_usb, slcan, ... (any of "
+                          f"{', '.join(INTERFACES[3:])}), or 'config' for python-can's configuration (~/.canrc, "
+                          "$CAN_INTERFACE/$CAN_CHANNEL); an adapter other than socketcan talks to the bench's ECU "
+                          "(--external-ecu is implied)")  # fmt: skip
+    bus.add_argument("--channel", default="vcan0",
+                     help="CAN channel: vcan0/can0 (socketcan), PCAN_USBBUS1 (pcan), 0 (kvaser, vector, gs_usb), "
+                          "/dev/ttyACM0 (slcan)")  # fmt: skip
+    bus.add_argument("--bitrate", type=int, default=None, metavar="BIT/S",
+                     help="arbitration bit rate for adapters that set it (the contract: 1000000); default: the "
+                          "adapter's or the configuration's")  # fmt: skip
+    bus.add_argument("--data-bitrate", type=int, default=None, metavar="BIT/S",
+                     help="CAN FD data-phase bit rate (the contract: 4000000)")
+    bus.add_argument("--fd", action=argparse.BooleanOptionalAction, default=True,
+                     help="open the adapter in CAN FD mode; the contract's frames are CAN FD, so --no-fd is refused")
+    bus.add_argument("--bus-kwargs", nargs="+", metavar="KEY=VALUE", default=None,
+                     help="interface keywords passed to python-can's can.Bus, e.g. --bus-kwargs app_name=FRAC "
+                          "serial=1234 (vector), sjw_abr=8 (pcan); values cast as python-can does")  # fmt: skip
     p.add_argument("--ecu", type=Path, metavar="PATH", default=None,
                    help="frac-ecu binary to start (socketcan); default there: FRAC_ECU or the CMake build's "
                         "build/host/firmware/ports/linux/frac-ecu, built on demand")  # fmt: skip
@@ -810,6 +853,15 @@ def _add_hil_parser(sub: Any) -> None:
     p.add_argument("--timing", choices=("lockstep", "realtime"), default="lockstep",
                    help="lockstep: wait for each cycle's answer (deterministic); realtime: absolute wall-clock "
                         "deadlines at the control rate")  # fmt: skip
+    p.add_argument("--max-missed", type=float, default=0.1, metavar="PCT",
+                   help="realtime: most deadline misses allowed, %% of cycles; more fails the run with exit 1 and a "
+                        "one-line verdict, after the results are written (default: %(default)g)")  # fmt: skip
+    p.add_argument("--rt-priority", type=int, default=0, metavar="N",
+                   help="realtime: ask SCHED_FIFO priority N (1..99) for the plant node; said in the report when "
+                        "not permitted (default: 0, not asked: on a shared machine a spinning FIFO task starves "
+                        "others)")  # fmt: skip
+    p.add_argument("--cpu", type=int, default=None, metavar="N",
+                   help="realtime: pin the plant node to CPU N (default: not pinned)")
     p.add_argument("--time-scale", type=float, default=1.0, metavar="X",
                    help="realtime: wall-clock rate = control rate x X (0.1: ten times slower)")  # fmt: skip
     p.add_argument("--response-timeout", type=float, default=2.0, metavar="S",
@@ -823,10 +875,14 @@ def _add_hil_parser(sub: Any) -> None:
     _add_road_options(p)
     p.add_argument("--out", type=Path, default=Path("results/hil"), metavar="DIR", help="output folder")
     p.add_argument("--format", choices=("npz", "csv"), default="npz", help="time-series file format")
-    p.add_argument("--log-format", choices=("log", "asc", "blf", "none"), default="log",
-                   help="bus log DIR/bus.<fmt>: candump .log, Vector ASC or BLF, or none")  # fmt: skip
+    p.add_argument("--log-start", type=float, default=None, metavar="UNIX_S",
+                   help="lockstep: stamp the bus log from this wall-clock time (seconds since 1970) instead of the "
+                        "run's start; two runs with the same value give byte-identical logs")  # fmt: skip
+    p.add_argument("--log-format", choices=("log", "asc", "blf", "mf4", "none"), default="log",
+                   help="bus log DIR/bus.<fmt>: candump .log, Vector ASC or BLF, ASAM MF4 (needs asammdf), or none; "
+                        "stamped wall-clock start + simulated time")  # fmt: skip
     p.add_argument("--no-plots", action="store_true", help="skip the PNG plots")
-    p.add_argument("--quiet", action="store_true", help="no progress output")
+    p.add_argument("--quiet", action="store_true", help="nothing on stderr but errors and warnings (no progress)")
     _add_calibration_option(p)
     _add_plant_options(p)
     add_results_options(p)
@@ -864,6 +920,7 @@ def build_parser() -> argparse.ArgumentParser:
     """The ``frac`` parser: one sub-parser per command (``_add_<command>_parser``)."""
     from frac.controllers import CONTROLLER_HELP
     from frac.frontier.cli import add_parser as add_frontier_parser
+    from frac.montecarlo.cli import add_parser as add_montecarlo_parser
     from frac.report.cli import add_parser as add_report_parser
 
     controllers_help = "; ".join(f"{k}: {v}" for k, v in CONTROLLER_HELP.items())
@@ -889,7 +946,14 @@ def build_parser() -> argparse.ArgumentParser:
     _add_calibration_parser(sub)
     _add_busload_parser(sub)
     add_frontier_parser(sub)
+    add_montecarlo_parser(sub)
     add_report_parser(sub)
+    from frac.replay_cli import add_parser as add_replay_parser
+
+    add_replay_parser(sub)
+    from frac.help_format import use_defaults_once
+
+    use_defaults_once(parser)  # "(default: X)" once, not after a text that already says it
     return parser
 
 
@@ -924,6 +988,9 @@ def main(argv: Sequence[str] | None = None) -> int:
 
 
 def _interrupted(args: argparse.Namespace | None) -> int:
+    from frac.progress import close_open_bars
+
+    close_open_bars()  # the message below starts on its own line, not after half a progress bar
     which = interrupts.last_signal() or "SIGINT"
     rd = getattr(args, "results", None) if args is not None else None
     kept = f": what was done is in {rd.path}, marked 'interrupted' in its run.json" if rd is not None else ""

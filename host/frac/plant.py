@@ -99,6 +99,9 @@ class Imperfections:
     - ``payload_kg`` at ``payload_forward_m`` (+ forward) and ``payload_right_m`` (+ right) from
       the nominal centre of mass: a point mass. The sprung mass, the CG (hence a, b, c, d)
       and the pitch and roll inertias are recomputed (parallel-axis theorem).
+    - ``sprung_mass_scale``, ``pitch_inertia_scale``, ``roll_inertia_scale``: factors on the
+      body's own mass and inertias (before any payload), e.g. for Monte-Carlo spreads of the
+      build; ``tyre_stiffness_scale``: one factor on the four tyre rates.
     """
 
     coulomb_friction_n: Corners = (0.0, 0.0, 0.0, 0.0)
@@ -108,6 +111,10 @@ class Imperfections:
     payload_kg: float = 0.0
     payload_forward_m: float = 0.0
     payload_right_m: float = 0.0
+    sprung_mass_scale: float = 1.0
+    pitch_inertia_scale: float = 1.0
+    roll_inertia_scale: float = 1.0
+    tyre_stiffness_scale: float = 1.0
 
     def __post_init__(self) -> None:
         _check_corners("coulomb_friction_n", self.coulomb_friction_n, positive=False)
@@ -117,6 +124,8 @@ class Imperfections:
         _check_scalar("payload_kg", self.payload_kg, non_negative=True)
         _check_scalar("payload_forward_m", self.payload_forward_m)
         _check_scalar("payload_right_m", self.payload_right_m)
+        for name in ("sprung_mass_scale", "pitch_inertia_scale", "roll_inertia_scale", "tyre_stiffness_scale"):
+            _check_scalar(name, getattr(self, name), positive=True)
 
 
 @dataclass(frozen=True)
@@ -158,7 +167,7 @@ class PlantParams:
         """The car of ``calibration.vehicle`` with ``imperfections`` applied (none by default)."""
         imp = imperfections if imperfections is not None else Imperfections()
         v = calibration.vehicle
-        m_body, m_pay = v.sprung_mass_kg, imp.payload_kg
+        m_body, m_pay = v.sprung_mass_kg * imp.sprung_mass_scale, imp.payload_kg
         m_total = m_body + m_pay
         dx, dy = imp.payload_forward_m, imp.payload_right_m
         shift_x = m_pay * dx / m_total  # CG moves forward by this (m)
@@ -172,8 +181,9 @@ class PlantParams:
                 f"payload {m_pay:g} kg at ({dx:g} m forward, {dy:g} m right) moves the centre of mass "
                 "outside the wheelbase or track"
             )
-        pitch_inertia = v.pitch_inertia_kg_m2 + m_body * shift_x**2 + m_pay * (dx - shift_x) ** 2
-        roll_inertia = v.roll_inertia_kg_m2 + m_body * shift_y**2 + m_pay * (dy - shift_y) ** 2
+        i_pitch, i_roll = v.pitch_inertia_kg_m2 * imp.pitch_inertia_scale, v.roll_inertia_kg_m2 * imp.roll_inertia_scale
+        pitch_inertia = i_pitch + m_body * shift_x**2 + m_pay * (dx - shift_x) ** 2
+        roll_inertia = i_roll + m_body * shift_y**2 + m_pay * (dy - shift_y) ** 2
         return cls(
             sprung_mass_kg=m_total,
             pitch_inertia_kg_m2=pitch_inertia,
@@ -181,7 +191,7 @@ class PlantParams:
             unsprung_mass_kg=v.unsprung_mass_kg,
             stiffness_n_per_m=_scaled(v.stiffness_n_per_m, imp.spring_scale),
             damping_n_s_per_m=_scaled(v.damping_n_s_per_m, imp.damper_scale),
-            tyre_stiffness_n_per_m=v.tyre_stiffness_n_per_m,
+            tyre_stiffness_n_per_m=_scaled(v.tyre_stiffness_n_per_m, (imp.tyre_stiffness_scale,) * 4),
             cg_to_front_axle_m=a,
             cg_to_rear_axle_m=b,
             cg_to_left_side_m=c,
@@ -394,6 +404,16 @@ def state_derivative(state: np.ndarray, z: np.ndarray, u_cmd: np.ndarray, params
     return out
 
 
+#: rows of the scratch block of :func:`rk4_step_work` (each row at least ``_CAR_SIZE`` wide)
+_RK4_WORK_ROWS = 11
+
+
+@njit(cache=True)
+def rk4_work() -> np.ndarray:
+    """Scratch for :func:`rk4_step_work`, :func:`advance_work` and :func:`record_outputs_work` (allocate once)."""
+    return np.empty((_RK4_WORK_ROWS, _CAR_SIZE))
+
+
 @njit(cache=True, error_model="numpy")
 def rk4_step(state: np.ndarray, z0: np.ndarray, zmid: np.ndarray, z1: np.ndarray, u_cmd: np.ndarray, h: float,
              params: PlantArrays) -> None:  # fmt: skip
@@ -404,17 +424,24 @@ def rk4_step(state: np.ndarray, z0: np.ndarray, zmid: np.ndarray, z1: np.ndarray
     float64 and C-contiguous (this is a numba kernel: callable from Python and from jitted code).
     Cars are independent: car n's result does not depend on the other rows (bit for bit).
     """
-    car = np.empty(_CAR_SIZE)
-    u = np.empty(4)
-    za = np.empty(4)
-    zb = np.empty(4)
-    zc = np.empty(4)
-    s = np.empty(14)
-    tmp = np.empty(14)
-    k1 = np.empty(14)
-    k2 = np.empty(14)
-    k3 = np.empty(14)
-    k4 = np.empty(14)
+    rk4_step_work(state, z0, zmid, z1, u_cmd, h, params, rk4_work())
+
+
+@njit(cache=True, error_model="numpy")
+def rk4_step_work(state: np.ndarray, z0: np.ndarray, zmid: np.ndarray, z1: np.ndarray, u_cmd: np.ndarray, h: float,
+                  params: PlantArrays, work: np.ndarray) -> None:  # fmt: skip
+    """:func:`rk4_step` with caller-owned scratch ``work`` (:func:`rk4_work`): no allocation (compiled loops)."""
+    car = work[0]
+    u = work[1, :4]
+    za = work[2, :4]
+    zb = work[3, :4]
+    zc = work[4, :4]
+    s = work[5, :14]
+    tmp = work[6, :14]
+    k1 = work[7, :14]
+    k2 = work[8, :14]
+    k3 = work[9, :14]
+    k4 = work[10, :14]
     half = 0.5 * h
     sixth = h / 6.0
     for n in range(state.shape[0]):
@@ -452,13 +479,21 @@ def _all_finite(x: np.ndarray) -> bool:
 def _advance(state: np.ndarray, z_half: np.ndarray, u_cmd: np.ndarray, h: float, substeps: int,
              params: PlantArrays) -> int:  # fmt: skip
     """One control period: ``substeps`` RK4 steps. Returns 0, or 1 / 2 for a non-finite command / road."""
+    return advance_work(state, z_half, u_cmd, h, substeps, params, rk4_work())
+
+
+@njit(cache=True, error_model="numpy")
+def advance_work(state: np.ndarray, z_half: np.ndarray, u_cmd: np.ndarray, h: float, substeps: int,
+                 params: PlantArrays, work: np.ndarray) -> int:  # fmt: skip
+    """:func:`_advance` with caller-owned scratch ``work`` (:func:`rk4_work`): what a compiled loop calls."""
     if not _all_finite(u_cmd):
         return 1
     if not _all_finite(z_half):
         return 2
     for j in range(substeps):
-        rk4_step(state, z_half[2 * j], z_half[2 * j + 1], z_half[2 * j + 2], u_cmd, h, params)
+        rk4_step_work(state, z_half[2 * j], z_half[2 * j + 1], z_half[2 * j + 2], u_cmd, h, params, work)
     return 0
+
 
 @njit(cache=True, error_model="numpy")
 def corner_measurements_into(state: np.ndarray, params: PlantArrays, deflection: np.ndarray,
@@ -527,11 +562,18 @@ class PlantOutputs(NamedTuple):
 def record_outputs(state: np.ndarray, z: np.ndarray, u_cmd: np.ndarray, params: PlantArrays,
                    out: PlantOutputs) -> None:  # fmt: skip
     """Fill ``out`` with the derived signals of ``state`` (N, 14) under road ``z`` and command ``u_cmd`` (N, 4)."""
-    car = np.empty(_CAR_SIZE)
-    s = np.empty(14)
-    zr = np.empty(4)
-    u = np.empty(4)
-    deriv = np.empty(14)
+    record_outputs_work(state, z, u_cmd, params, out, rk4_work())
+
+
+@njit(cache=True, error_model="numpy")
+def record_outputs_work(state: np.ndarray, z: np.ndarray, u_cmd: np.ndarray, params: PlantArrays,
+                        out: PlantOutputs, work: np.ndarray) -> None:  # fmt: skip
+    """:func:`record_outputs` with caller-owned scratch ``work`` (:func:`rk4_work`): no allocation."""
+    car = work[0]
+    s = work[5, :14]
+    zr = work[2, :4]
+    u = work[1, :4]
+    deriv = work[7, :14]
     for n in range(state.shape[0]):
         _row_derivative(state, z, u_cmd, params, n, car, s, zr, u, deriv)
         sin_th, cos_th = math.sin(s[1]), math.cos(s[1])
@@ -646,6 +688,7 @@ class FullCarPlant:
         self._state = np.zeros((self.n_cars, STATE_SIZE))
         self._command = np.zeros((self.n_cars, N_CORNERS))
         self._road = np.zeros((self.n_cars, N_CORNERS))
+        self._work = rk4_work()  # RK4 scratch owned by the plant: a step allocates nothing in the kernel
         self._steps = 0
 
     @property
@@ -690,7 +733,7 @@ class FullCarPlant:
             raise PlantError(
                 f"z_half must have shape {(self.road_points_per_step, self.n_cars, N_CORNERS)}, got {z.shape}"
             )
-        code = _advance(self._state, z, u, self.step_s, self.substeps, self.params)
+        code = advance_work(self._state, z, u, self.step_s, self.substeps, self.params, self._work)
         if code == 1:
             raise PlantError("u_cmd contains a non-finite force")
         if code == 2:

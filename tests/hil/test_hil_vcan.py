@@ -48,10 +48,15 @@ class TestVcanBus(HilBusCases):
         return cfg
 
 
+#: both runs' logs start at this wall-clock time (2026-01-01), so they can be compared byte for byte
+LOG_START_S = 1767225600.0
+
+
 def _scenario(cal: Calibration, interface: str, log: Path | None = None) -> HilConfig:
     return HilConfig(road=make_road(ROAD, cal.vehicle, **ROAD_OPTIONS), duration_s=1.0, interface=interface,
                      channel=CHANNEL, faults=[parse_fault(f) for f in MIXED_FAULTS],
-                     tester=[parse_tester_action(t) for t in MIXED_TESTER], log_path=log)  # fmt: skip
+                     tester=[parse_tester_action(t) for t in MIXED_TESTER], log_path=log,
+                     log_start_s=LOG_START_S)  # fmt: skip
 
 
 def test_virtual_and_vcan_give_the_same_frames_and_the_same_log(
@@ -71,7 +76,7 @@ def test_virtual_and_vcan_give_the_same_frames_and_the_same_log(
     assert {k: s.ecu_counters[k] for k in app_keys} == {k: v.ecu_counters[k] for k in app_keys}
     assert {k: s.reference_counters[k] for k in app_keys} == {k: v.ecu_counters[k] for k in app_keys}
     assert v.ecu_counters["corner_faults"] == 2 and v.ecu_counters["mode_changes"] == 2
-    # lockstep logs carry simulated time: the two buses give byte-identical candump logs
+    # lockstep logs carry start + simulated time: from the same start the two buses give byte-identical logs
     text_v = (logs / "virtual.log").read_text()
     assert text_v == (logs / "socketcan.log").read_text()
     assert len(text_v.splitlines()) == s.harness["logged_frames"] > 5000
@@ -140,7 +145,8 @@ def test_realtime_on_vcan_reports_latency_jitter_and_misses(calibration: Calibra
                         response_timeout_s=5.0)  # fmt: skip
         r = run_hil(calibration, cfg).realtime
         assert r is not None and r.cycles == 300
-        assert r.latency is not None and r.jitter is not None and r.jitter.n == 300
+        assert r.latency is not None and r.jitter is not None and r.jitter.n == 299
+        assert r.lateness is not None and r.lateness.n == 300
         assert r.latency.n == r.cycles - r.missing_commands, "every cycle is answered in time, late or never"
         assert r.latency.median_ms <= r.latency.p99_ms <= r.latency.max_ms
         figures[f"realtime_scale_{scale:g}"] = r.as_dict()

@@ -18,6 +18,7 @@ ECU choices (:attr:`HilConfig.ecu`):
 from __future__ import annotations
 
 import contextlib
+import os
 import threading
 import time
 from collections.abc import Callable, Sequence
@@ -30,7 +31,7 @@ import numpy as np
 
 from frac import current_name
 from frac.calibration import Calibration
-from frac.hil.bus import BusLog, open_bus
+from frac.hil.bus import BusLog, BusOptions, open_bus
 from frac.hil.ecu_process import EcuProcess, ExternalEcu, find_ecu
 from frac.hil.errors import EcuError, HilError
 from frac.hil.faults import Fault, FaultInjector
@@ -69,8 +70,9 @@ class HilConfig:
 
     road: Road
     duration_s: float
-    interface: str = "virtual"
+    interface: str = "virtual"  # any python-can interface, or "config" (~/.canrc, $CAN_INTERFACE)
     channel: str = "vcan0"
+    bus_options: BusOptions = field(default_factory=BusOptions)  # bit rates, interface keywords
     ecu: str | None = None  # in-process | process | external; None: in-process on virtual, process on socketcan
     ecu_path: Path | None = None  # frac-ecu binary (process); None: FRAC_ECU or build/host, built on demand
     reference: bool | None = None  # reference ECU in this process; None: on for process, off for external
@@ -83,13 +85,17 @@ class HilConfig:
     imperfections: Imperfections | None = None
     log_path: Path | None = None  # bus log without suffix (the format adds it); None: no log
     log_format: str = "log"
+    log_start_s: float | None = None  # wall-clock time the lockstep log starts at; None: when it is opened
     ecu_ready_timeout_s: float = 10.0
     progress: Callable[[float], None] | None = None
     stop: threading.Event | None = None  # set it to end the run at the next cycle (as an interrupt)
+    rt_priority: int = 0  # real time: SCHED_FIFO priority for the plant node (0: not asked)
+    cpu: int | None = None  # real time: pin the plant node to this CPU (None: not asked)
     limits: Limits | None = None  # memory and time (frac.resources); None: the defaults, never streamed
 
     def resolved_ecu(self) -> str:
-        kind = self.ecu or ("in-process" if self.interface == "virtual" else "process")
+        default = {"virtual": "in-process", "socketcan": "process"}.get(self.interface, "external")
+        kind = self.ecu or default  # an adapter other than SocketCAN: the bench's real ECU
         kind = current_name(kind, DEPRECATED_ECU_KINDS, "ECU kind")
         if kind not in ECU_KINDS:
             raise HilError(f"unknown ECU kind {kind!r}; choose one of {', '.join(ECU_KINDS)}")
@@ -115,6 +121,10 @@ class HilConfig:
             raise HilError(f"response timeout must be > 0 s, got {self.response_timeout_s}")
         if self.actuator_timeout_cycles < 1:
             raise HilError(f"actuator timeout must be >= 1 cycle, got {self.actuator_timeout_cycles}")
+        if not 0 <= self.rt_priority <= 99:
+            raise HilError(f"real-time priority must be 0..99, got {self.rt_priority}")
+        if self.cpu is not None and self.cpu not in os.sched_getaffinity(0):
+            raise HilError(f"CPU {self.cpu} is not available to this process (have {sorted(os.sched_getaffinity(0))})")
         if any(f.kind == "ecu_kill" for f in self.faults) and self.resolved_ecu() == "external":
             raise HilError("fault ecu_kill needs an ECU the harness runs (not --external-ecu)")
         self.resolved_ecu()
@@ -222,7 +232,7 @@ def run_hil(cal: Calibration, cfg: HilConfig) -> HilResult:
     timings: dict[str, float] = {}
     if kind == "process":
         find_ecu(cfg.ecu_path)  # a missing binary is reported before the bus is touched
-    bus = open_bus(cfg.interface, cfg.channel)
+    bus = open_bus(cfg.interface, cfg.channel, cfg.bus_options)
     log: BusLog | None = None
     node: PlantNode | None = None
     ecu: Any = None
@@ -231,7 +241,8 @@ def run_hil(cal: Calibration, cfg: HilConfig) -> HilResult:
     error: BaseException | None = None
     ecu_counters: dict[str, int] = {}
     try:
-        log = BusLog(cfg.log_path, cfg.log_format, cfg.channel) if cfg.log_path is not None else None
+        log = (BusLog(cfg.log_path, cfg.log_format, cfg.channel, start_s=cfg.log_start_s)
+               if cfg.log_path is not None else None)  # fmt: skip
         ecu_bus = open_bus("virtual", cfg.channel) if kind == "in-process" else None
         ecu, reference = _ecu_endpoint(cfg, cal, kind, ecu_bus if ecu_bus is not None else bus, lambda: 0)
         period = cal.timing.control_period_s
@@ -241,7 +252,8 @@ def run_hil(cal: Calibration, cfg: HilConfig) -> HilResult:
             imperfections=cfg.imperfections, log=log,
             injector=FaultInjector(cfg.faults, period, n_cycles),
             tester=Tester(cfg.tester, period), reference=reference,
-            settings=NodeSettings(cfg.timing, cfg.response_timeout_s, cfg.time_scale, cfg.actuator_timeout_cycles),
+            settings=NodeSettings(cfg.timing, cfg.response_timeout_s, cfg.time_scale, cfg.actuator_timeout_cycles,
+                                  rt_priority=cfg.rt_priority, cpu=cfg.cpu),
             channel=cfg.channel, progress=cfg.progress, stop=cfg.stop, spill_dir=spill_dir,
         )  # fmt: skip
         if isinstance(ecu, InProcessEcuNode):
@@ -315,6 +327,7 @@ def _result(
         "n_cars": 1,
         "interface": cfg.interface,
         "channel": cfg.channel,
+        "bus_options": {k: str(v) for k, v in cfg.bus_options.bus_kwargs().items()},
         "ecu": kind,
         "reference_ecu": reference is not None,
         "timing": cfg.timing,
