@@ -85,9 +85,9 @@ def test_memory_segments_cover_the_map(db) -> None:  # type: ignore[no-untyped-d
 def test_a2l_follows_the_calibration(tmp_path: Path) -> None:
     """Another calibration gives another A2L (defaults in the descriptions), so --check catches a stale one."""
     src = (REPO_ROOT / "host" / "frac" / "calibration" / "default.toml").read_text(encoding="utf-8")
-    assert "constant_kd_n_s_per_m = 1200.0" in src
+    assert "constant_kd_n_s_per_m = 326.5" in src
     other = tmp_path / "other.toml"
-    other.write_text(src.replace("constant_kd_n_s_per_m = 1200.0", "constant_kd_n_s_per_m = 1300.0"), encoding="utf-8")
+    other.write_text(src.replace("constant_kd_n_s_per_m = 326.5", "constant_kd_n_s_per_m = 1300.0"), encoding="utf-8")
     fresh = a2l.outputs(load_calibration(other))[A2L]
     assert fresh != A2L.read_text(encoding="utf-8")
     assert "K_D (constant-gains mode); default 1300" in fresh

@@ -112,7 +112,7 @@ def test_download_upload_checksum_revert_store(rig: Rig, tmp_path: Path) -> None
         assert struct.unpack_from("<i", image, off)[0] == 1500 * 2**14
         assert len(image) == sum(layout.region_length(r) for r in range(layout.REGION_MEAS))
         s.revert()
-        assert s.read("constant_kd") == [1200.0]
+        assert s.read("constant_kd") == [326.5]  # the reference page: default.toml
     assert rig.xcp.counters()["xcp_writes_committed"] == 2
 
 
