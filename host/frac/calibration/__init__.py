@@ -14,6 +14,7 @@ the checks of every consumer (plant, metrics, float law, fixed-point parameters 
 from __future__ import annotations
 
 import tomllib
+from collections.abc import Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -515,12 +516,15 @@ def parse_calibration(data: dict[str, Any], source: str = "<dict>", *, check_con
 MAX_FILE_BYTES = 1 << 20
 
 
-def load_calibration(path: str | Path | None = None) -> Calibration:
+def load_calibration(path: str | Path | None = None, overrides: Mapping[str, Any] | None = None) -> Calibration:
     """Load and validate a calibration TOML file (the packaged default when ``path`` is None).
 
     UTF-8 text, with or without a byte-order mark. Every problem is one :class:`CalibrationError`
     line starting with the file name. A packaged calibration's name (``default``, ``comfort``:
     :data:`PACKAGED_CALIBRATIONS`) loads that file.
+    ``overrides`` replaces values by dotted key (``{"frac.B1": 0.0}``)
+    before validation; each key must exist in the file, so a renamed key is an error, never a no-op.
+    The source then names them (``default.toml with frac.B1=0``).
     """
     p = calibration_path(path)
     try:
@@ -542,7 +546,22 @@ def load_calibration(path: str | Path | None = None) -> Calibration:
         data = tomllib.loads(text)
     except tomllib.TOMLDecodeError as exc:
         raise CalibrationError(f"{p}: not valid TOML: {exc}") from None
+    source = str(p)
+    if overrides:
+        _apply_overrides(data, overrides, source)
+        source += " with " + ", ".join(f"{k}={v}" for k, v in overrides.items())
     try:
-        return parse_calibration(data, source=str(p))
+        return parse_calibration(data, source=source)
     except CalibrationError as exc:
-        raise CalibrationError(f"{p}: {exc}") from None
+        raise CalibrationError(f"{source}: {exc}") from None
+
+
+def _apply_overrides(data: dict[str, Any], overrides: Mapping[str, Any], source: str) -> None:
+    for dotted, value in overrides.items():
+        *tables, key = dotted.split(".")
+        node: Any = data
+        for t in tables:
+            node = node.get(t) if isinstance(node, dict) else None
+        if not isinstance(node, dict) or key not in node:
+            raise CalibrationError(f"{source}: override '{dotted}' names no key of the calibration")
+        node[key] = value
