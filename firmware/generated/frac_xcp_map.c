@@ -9,28 +9,30 @@
 
 /* The A2L's addresses are offsetof(frac_params, field) on this target too. */
 FRAC_STATIC_ASSERT(offsetof(frac_params, beta) == 4u, a2l_offset_beta);
-FRAC_STATIC_ASSERT(offsetof(frac_params, tau) == 8u, a2l_offset_tau);
-FRAC_STATIC_ASSERT(offsetof(frac_params, inv_tau) == 12u, a2l_offset_inv_tau);
-FRAC_STATIC_ASSERT(offsetof(frac_params, sf1) == 16u, a2l_offset_sf1);
-FRAC_STATIC_ASSERT(offsetof(frac_params, constant_lambda) == 20u, a2l_offset_constant_lambda);
-FRAC_STATIC_ASSERT(offsetof(frac_params, constant_kd) == 24u, a2l_offset_constant_kd);
-FRAC_STATIC_ASSERT(offsetof(frac_params, eps_d) == 28u, a2l_offset_eps_d);
-FRAC_STATIC_ASSERT(offsetof(frac_params, inv_eps_d) == 32u, a2l_offset_inv_eps_d);
-FRAC_STATIC_ASSERT(offsetof(frac_params, inv_eps_p) == 36u, a2l_offset_inv_eps_p);
-FRAC_STATIC_ASSERT(offsetof(frac_params, period) == 40u, a2l_offset_period);
-FRAC_STATIC_ASSERT(offsetof(frac_params, t_alpha1) == 44u, a2l_offset_t_alpha1);
-FRAC_STATIC_ASSERT(offsetof(frac_params, t_leak) == 48u, a2l_offset_t_leak);
-FRAC_STATIC_ASSERT(offsetof(frac_params, gamma) == 52u, a2l_offset_gamma);
-FRAC_STATIC_ASSERT(offsetof(frac_params, psi2_over_gamma) == 56u, a2l_offset_psi2_over_gamma);
-FRAC_STATIC_ASSERT(offsetof(frac_params, b1) == 60u, a2l_offset_b1);
-FRAC_STATIC_ASSERT(offsetof(frac_params, rho_hat_initial) == 64u, a2l_offset_rho_hat_initial);
-FRAC_STATIC_ASSERT(offsetof(frac_params, rho_hat_max) == 68u, a2l_offset_rho_hat_max);
-FRAC_STATIC_ASSERT(offsetof(frac_params, s_max) == 72u, a2l_offset_s_max);
-FRAC_STATIC_ASSERT(offsetof(frac_params, force_limit) == 76u, a2l_offset_force_limit);
-FRAC_STATIC_ASSERT(offsetof(frac_params, k0) == 80u, a2l_offset_k0);
-FRAC_STATIC_ASSERT(offsetof(frac_params, c0) == 96u, a2l_offset_c0);
-FRAC_STATIC_ASSERT(offsetof(frac_params, m0) == 112u, a2l_offset_m0);
-FRAC_STATIC_ASSERT(offsetof(frac_params, eps_p) == 128u, a2l_offset_eps_p);
+FRAC_STATIC_ASSERT(offsetof(frac_params, beta_c) == 8u, a2l_offset_beta_c);
+FRAC_STATIC_ASSERT(offsetof(frac_params, tau) == 12u, a2l_offset_tau);
+FRAC_STATIC_ASSERT(offsetof(frac_params, inv_tau) == 16u, a2l_offset_inv_tau);
+FRAC_STATIC_ASSERT(offsetof(frac_params, sf1) == 20u, a2l_offset_sf1);
+FRAC_STATIC_ASSERT(offsetof(frac_params, constant_lambda) == 24u, a2l_offset_constant_lambda);
+FRAC_STATIC_ASSERT(offsetof(frac_params, constant_kd) == 28u, a2l_offset_constant_kd);
+FRAC_STATIC_ASSERT(offsetof(frac_params, eps_d) == 32u, a2l_offset_eps_d);
+FRAC_STATIC_ASSERT(offsetof(frac_params, inv_eps_d) == 36u, a2l_offset_inv_eps_d);
+FRAC_STATIC_ASSERT(offsetof(frac_params, inv_eps_p) == 40u, a2l_offset_inv_eps_p);
+FRAC_STATIC_ASSERT(offsetof(frac_params, period) == 44u, a2l_offset_period);
+FRAC_STATIC_ASSERT(offsetof(frac_params, t_alpha1) == 48u, a2l_offset_t_alpha1);
+FRAC_STATIC_ASSERT(offsetof(frac_params, t_leak) == 52u, a2l_offset_t_leak);
+FRAC_STATIC_ASSERT(offsetof(frac_params, gamma) == 56u, a2l_offset_gamma);
+FRAC_STATIC_ASSERT(offsetof(frac_params, psi2_over_gamma) == 60u, a2l_offset_psi2_over_gamma);
+FRAC_STATIC_ASSERT(offsetof(frac_params, b1) == 64u, a2l_offset_b1);
+FRAC_STATIC_ASSERT(offsetof(frac_params, rho_hat_initial) == 68u, a2l_offset_rho_hat_initial);
+FRAC_STATIC_ASSERT(offsetof(frac_params, rho_hat_max) == 72u, a2l_offset_rho_hat_max);
+FRAC_STATIC_ASSERT(offsetof(frac_params, s_max) == 76u, a2l_offset_s_max);
+FRAC_STATIC_ASSERT(offsetof(frac_params, force_limit) == 80u, a2l_offset_force_limit);
+FRAC_STATIC_ASSERT(offsetof(frac_params, k0) == 84u, a2l_offset_k0);
+FRAC_STATIC_ASSERT(offsetof(frac_params, c0) == 100u, a2l_offset_c0);
+FRAC_STATIC_ASSERT(offsetof(frac_params, c0_hi) == 116u, a2l_offset_c0_hi);
+FRAC_STATIC_ASSERT(offsetof(frac_params, m0) == 132u, a2l_offset_m0);
+FRAC_STATIC_ASSERT(offsetof(frac_params, eps_p) == 152u, a2l_offset_eps_p);
 FRAC_STATIC_ASSERT(offsetof(frac_xcp_meas, sigma) == 0u, a2l_meas_sigma);
 FRAC_STATIC_ASSERT(offsetof(frac_xcp_meas, lambda) == 16u, a2l_meas_lambda);
 FRAC_STATIC_ASSERT(offsetof(frac_xcp_meas, kd) == 32u, a2l_meas_kd);
@@ -54,28 +56,30 @@ FRAC_STATIC_ASSERT(FRAC_FAM_POINTS == 257u, a2l_curve_points);
 
 const frac_xcp_char frac_xcp_chars[FRAC_XCP_CHAR_COUNT] = {
     { 0u, 1u, FRAC_XCP_REGION_CAL, 4u, 0u, 0u, 0, 2147483647, 1 }, /* beta */
-    { 4u, 1u, FRAC_XCP_REGION_CAL, 4u, 0u, 0u, 0, 2147483647, 1 }, /* tau */
-    { 8u, 1u, FRAC_XCP_REGION_CAL, 4u, 0u, 0u, 0, 2147483647, 1 }, /* inv_tau */
-    { 12u, 1u, FRAC_XCP_REGION_CAL, 4u, FRAC_XCP_CHAR_WRITABLE, 0u, 65536, 655360000, 1 }, /* sf1 */
-    { 16u, 1u, FRAC_XCP_REGION_CAL, 4u, FRAC_XCP_CHAR_WRITABLE, 0u, 167773, 1677721600, 1 }, /* constant_lambda */
-    { 20u, 1u, FRAC_XCP_REGION_CAL, 4u, FRAC_XCP_CHAR_WRITABLE, 0u, 16384, 1638400000, 1 }, /* constant_kd */
-    { 24u, 1u, FRAC_XCP_REGION_CAL, 4u, 0u, 0u, 0, 2147483647, 1 }, /* eps_d */
-    { 28u, 1u, FRAC_XCP_REGION_CAL, 4u, 0u, 0u, 0, 2147483647, 1 }, /* inv_eps_d */
-    { 32u, 1u, FRAC_XCP_REGION_CAL, 4u, 0u, 0u, 0, 2147483647, 1 }, /* inv_eps_p */
-    { 36u, 1u, FRAC_XCP_REGION_CAL, 4u, 0u, 0u, 0, 2147483647, 1 }, /* period */
-    { 40u, 1u, FRAC_XCP_REGION_CAL, 4u, 0u, 0u, 0, 2147483647, 1 }, /* t_alpha1 */
-    { 44u, 1u, FRAC_XCP_REGION_CAL, 4u, 0u, 0u, 0, 2147483647, 1 }, /* t_leak */
-    { 48u, 1u, FRAC_XCP_REGION_CAL, 4u, 0u, 0u, 0, 2147483647, 1 }, /* gamma */
-    { 52u, 1u, FRAC_XCP_REGION_CAL, 4u, 0u, 0u, 0, 2147483647, 1 }, /* psi2_over_gamma */
-    { 56u, 1u, FRAC_XCP_REGION_CAL, 4u, FRAC_XCP_CHAR_WRITABLE, 0u, 0, 655360000, 1 }, /* b1 */
-    { 60u, 1u, FRAC_XCP_REGION_CAL, 4u, 0u, 0u, 0, 2147483647, 1 }, /* rho_hat_initial */
-    { 64u, 1u, FRAC_XCP_REGION_CAL, 4u, FRAC_XCP_CHAR_WRITABLE | FRAC_XCP_CHAR_GE_RHO_HAT_0, 0u, 0, 1677721600, 1 }, /* rho_hat_max */
-    { 68u, 1u, FRAC_XCP_REGION_CAL, 4u, 0u, 0u, 0, 2147483647, 1 }, /* s_max */
-    { 72u, 1u, FRAC_XCP_REGION_CAL, 4u, FRAC_XCP_CHAR_WRITABLE, 0u, 65536, 262144000, 65536 }, /* force_limit */
-    { 76u, 4u, FRAC_XCP_REGION_CAL, 4u, FRAC_XCP_CHAR_WRITABLE, 0u, 0, 2048000000, 1 }, /* k0 */
-    { 92u, 4u, FRAC_XCP_REGION_CAL, 4u, FRAC_XCP_CHAR_WRITABLE, 0u, 0, 409600000, 1 }, /* c0 */
-    { 108u, 4u, FRAC_XCP_REGION_CAL, 4u, FRAC_XCP_CHAR_WRITABLE, 0u, 65536, 1966080000, 1 }, /* m0 */
-    { 124u, 1u, FRAC_XCP_REGION_CAL, 8u, 0u, 0u, INT64_C(0), INT64_C(9223372036854775807), INT64_C(1) }, /* eps_p */
+    { 4u, 1u, FRAC_XCP_REGION_CAL, 4u, 0u, 0u, 0, 2147483647, 1 }, /* beta_c */
+    { 8u, 1u, FRAC_XCP_REGION_CAL, 4u, 0u, 0u, 0, 2147483647, 1 }, /* tau */
+    { 12u, 1u, FRAC_XCP_REGION_CAL, 4u, 0u, 0u, 0, 2147483647, 1 }, /* inv_tau */
+    { 16u, 1u, FRAC_XCP_REGION_CAL, 4u, FRAC_XCP_CHAR_WRITABLE, 0u, 65536, 655360000, 1 }, /* sf1 */
+    { 20u, 1u, FRAC_XCP_REGION_CAL, 4u, FRAC_XCP_CHAR_WRITABLE, 0u, 167773, 1677721600, 1 }, /* constant_lambda */
+    { 24u, 1u, FRAC_XCP_REGION_CAL, 4u, FRAC_XCP_CHAR_WRITABLE, 0u, 16384, 1638400000, 1 }, /* constant_kd */
+    { 28u, 1u, FRAC_XCP_REGION_CAL, 4u, 0u, 0u, 0, 2147483647, 1 }, /* eps_d */
+    { 32u, 1u, FRAC_XCP_REGION_CAL, 4u, 0u, 0u, 0, 2147483647, 1 }, /* inv_eps_d */
+    { 36u, 1u, FRAC_XCP_REGION_CAL, 4u, 0u, 0u, 0, 2147483647, 1 }, /* inv_eps_p */
+    { 40u, 1u, FRAC_XCP_REGION_CAL, 4u, 0u, 0u, 0, 2147483647, 1 }, /* period */
+    { 44u, 1u, FRAC_XCP_REGION_CAL, 4u, 0u, 0u, 0, 2147483647, 1 }, /* t_alpha1 */
+    { 48u, 1u, FRAC_XCP_REGION_CAL, 4u, 0u, 0u, 0, 2147483647, 1 }, /* t_leak */
+    { 52u, 1u, FRAC_XCP_REGION_CAL, 4u, 0u, 0u, 0, 2147483647, 1 }, /* gamma */
+    { 56u, 1u, FRAC_XCP_REGION_CAL, 4u, 0u, 0u, 0, 2147483647, 1 }, /* psi2_over_gamma */
+    { 60u, 1u, FRAC_XCP_REGION_CAL, 4u, FRAC_XCP_CHAR_WRITABLE, 0u, 0, 655360000, 1 }, /* b1 */
+    { 64u, 1u, FRAC_XCP_REGION_CAL, 4u, 0u, 0u, 0, 2147483647, 1 }, /* rho_hat_initial */
+    { 68u, 1u, FRAC_XCP_REGION_CAL, 4u, FRAC_XCP_CHAR_WRITABLE | FRAC_XCP_CHAR_GE_RHO_HAT_0, 0u, 0, 1677721600, 1 }, /* rho_hat_max */
+    { 72u, 1u, FRAC_XCP_REGION_CAL, 4u, 0u, 0u, 0, 2147483647, 1 }, /* s_max */
+    { 76u, 1u, FRAC_XCP_REGION_CAL, 4u, FRAC_XCP_CHAR_WRITABLE, 0u, 65536, 262144000, 65536 }, /* force_limit */
+    { 80u, 4u, FRAC_XCP_REGION_CAL, 4u, FRAC_XCP_CHAR_WRITABLE, 0u, 0, 2048000000, 1 }, /* k0 */
+    { 96u, 4u, FRAC_XCP_REGION_CAL, 4u, FRAC_XCP_CHAR_WRITABLE, 0u, 0, 409600000, 1 }, /* c0 */
+    { 112u, 4u, FRAC_XCP_REGION_CAL, 4u, FRAC_XCP_CHAR_WRITABLE, 0u, 0, 409600000, 1 }, /* c0_hi */
+    { 128u, 4u, FRAC_XCP_REGION_CAL, 4u, FRAC_XCP_CHAR_WRITABLE, 0u, 65536, 1966080000, 1 }, /* m0 */
+    { 148u, 1u, FRAC_XCP_REGION_CAL, 8u, 0u, 0u, INT64_C(0), INT64_C(9223372036854775807), INT64_C(1) }, /* eps_p */
     { 0u, 257u, FRAC_XCP_REGION_FAM_LAMBDA, 4u, FRAC_XCP_CHAR_WRITABLE | FRAC_XCP_CHAR_CURVE, 0u, 0, 1677721600, 1 }, /* fam_lambda */
     { 0u, 257u, FRAC_XCP_REGION_FAM_KD, 4u, FRAC_XCP_CHAR_WRITABLE | FRAC_XCP_CHAR_CURVE, 0u, 0, 1638400000, 1 }, /* fam_kd */
 };

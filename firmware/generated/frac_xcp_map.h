@@ -20,7 +20,7 @@ extern "C" {
 /** XCP address of byte 0 of frac_params (the map starts at offset 4, its first law constant). */
 #define FRAC_XCP_MAP_CAL_ADDRESS 0x00010000u
 #define FRAC_XCP_MAP_CAL_FIRST 4u /**< first mapped byte of frac_params */
-#define FRAC_XCP_MAP_CAL_END 136u  /**< one past the last mapped byte (the table pointers stay out) */
+#define FRAC_XCP_MAP_CAL_END 160u  /**< one past the last mapped byte (the table pointers stay out) */
 #define FRAC_XCP_MAP_FAM_LAMBDA_ADDRESS 0x00011000u /**< lambda(z) curve, 257 x int32 */
 #define FRAC_XCP_MAP_FAM_KD_ADDRESS 0x00012000u     /**< K_D(z) curve, 257 x int32 */
 #define FRAC_XCP_MAP_MEAS_ADDRESS 0x00020000u       /**< frac_xcp_meas */
@@ -72,7 +72,7 @@ typedef struct {
     int64_t quantum;  /**< every element is a multiple of it (force_limit: 1 N = 65536) */
 } frac_xcp_char;
 
-#define FRAC_XCP_CHAR_COUNT 25u
+#define FRAC_XCP_CHAR_COUNT 27u
 /** Every characteristic of the map, in address order. */
 extern const frac_xcp_char frac_xcp_chars[FRAC_XCP_CHAR_COUNT];
 

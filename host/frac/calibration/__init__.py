@@ -22,6 +22,24 @@ from typing import Any
 from frac.calibration.limits import limit
 
 DEFAULT_CALIBRATION_PATH = Path(__file__).with_name("default.toml")
+#: the calibrations shipped with FRAC, by name: ``--calibration comfort`` works from any directory
+#: (a file of that name in the working directory wins). docs/control-law.md section 6 compares them.
+PACKAGED_CALIBRATIONS = {
+    "default": DEFAULT_CALIBRATION_PATH,  # keeps the tyres on the road (issue 9)
+    "comfort": Path(__file__).with_name("comfort.toml"),  # the paper's law: best ride, spends road holding
+}
+
+
+def calibration_path(path: str | Path | None) -> Path:
+    """The file ``path`` names: a packaged calibration's name (``default``, ``comfort``) or a path."""
+    if path is None:
+        return DEFAULT_CALIBRATION_PATH
+    p = Path(path)
+    if str(path) in PACKAGED_CALIBRATIONS and not p.exists():
+        return PACKAGED_CALIBRATIONS[str(path)]
+    return p
+
+
 SCHEMA_VERSION = 1
 
 
@@ -138,6 +156,10 @@ class FracGains:
     constant_kd_n_s_per_m: float
     constant_lambda_per_s: float
     schedule: FuzzySchedule
+    #: C0 on the deflection rate above the damping split (docs/control-law.md §3); = C0 without a split
+    nominal_damping_above_split_n_s_per_m: tuple[float, float, float, float]
+    #: corner frequency f_c of the damping split, Hz; 0 = no split (C0 on the whole deflection rate)
+    damping_split_hz: float
 
 
 @dataclass(frozen=True)
@@ -263,7 +285,7 @@ class _Table:
             for i, item in enumerate(default):
                 problem = limit(key).violation(f"{key}[{i}]", item)
                 if problem is not None:
-                    raise CalibrationError(f"{problem}; \"{keyword}\" gives these values: set them explicitly")
+                    raise CalibrationError(f'{problem}; "{keyword}" gives these values: set them explicitly')
             return default
         if isinstance(value, str):
             raise CalibrationError(f"'{key}' must be \"{keyword}\" or a list of 4 numbers, got {value!r}")
@@ -390,12 +412,25 @@ def _parse_frac(t: _Table, vehicle: Vehicle) -> FracGains:
         rho_hat_leakage_per_s=t.number("rho_hat_leakage_per_s"),
         sigma_integral_max_m=t.number("sigma_integral_max_m"),
         nominal_stiffness_n_per_m=t.corners_or("nominal_stiffness_n_per_m", "vehicle", vehicle.stiffness_n_per_m),
-        nominal_damping_n_s_per_m=t.corners_or("nominal_damping_n_s_per_m", "vehicle", vehicle.damping_n_s_per_m),
+        nominal_damping_n_s_per_m=(
+            c0 := t.corners_or("nominal_damping_n_s_per_m", "vehicle", vehicle.damping_n_s_per_m)
+        ),
         nominal_mass_kg=t.corners_or("nominal_mass_kg", "static-share", vehicle.static_sprung_share_kg()),
         constant_kd_n_s_per_m=t.number("constant_kd_n_s_per_m"),
         constant_lambda_per_s=t.number("constant_lambda_per_s"),
         schedule=_parse_schedule(t.table("schedule")),
+        nominal_damping_above_split_n_s_per_m=(
+            t.corners_or("nominal_damping_above_split_n_s_per_m", "vehicle", vehicle.damping_n_s_per_m)
+            if "nominal_damping_above_split_n_s_per_m" in t.data
+            else c0
+        ),
+        damping_split_hz=t.number("damping_split_hz") if "damping_split_hz" in t.data else 0.0,
     )
+    if gains.damping_split_hz == 0.0 and gains.nominal_damping_above_split_n_s_per_m != c0:
+        raise CalibrationError(
+            "'frac.nominal_damping_above_split_n_s_per_m' differs from 'frac.nominal_damping_n_s_per_m' but "
+            "'frac.damping_split_hz' is 0 (no split): set a split frequency or make them equal"
+        )
     if gains.rho_hat_initial > gains.rho_hat_max:
         raise CalibrationError(f"'frac.rho_hat_initial' = {gains.rho_hat_initial:g} must not exceed "
                                f"'frac.rho_hat_max' = {gains.rho_hat_max:g}")  # fmt: skip
@@ -485,11 +520,13 @@ def load_calibration(path: str | Path | None = None, overrides: Mapping[str, Any
     """Load and validate a calibration TOML file (the packaged default when ``path`` is None).
 
     UTF-8 text, with or without a byte-order mark. Every problem is one :class:`CalibrationError`
-    line starting with the file name. ``overrides`` replaces values by dotted key (``{"frac.B1": 0.0}``)
+    line starting with the file name. A packaged calibration's name (``default``, ``comfort``:
+    :data:`PACKAGED_CALIBRATIONS`) loads that file.
+    ``overrides`` replaces values by dotted key (``{"frac.B1": 0.0}``)
     before validation; each key must exist in the file, so a renamed key is an error, never a no-op.
     The source then names them (``default.toml with frac.B1=0``).
     """
-    p = Path(path) if path is not None else DEFAULT_CALIBRATION_PATH
+    p = calibration_path(path)
     try:
         with p.open("rb") as fh:
             raw = fh.read(MAX_FILE_BYTES + 1)
