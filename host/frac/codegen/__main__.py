@@ -11,6 +11,7 @@
 * firmware/ports/cortex-m/suites/frac_target_vectors.{c,h}
                                                 closed-loop float runs of the default calibration
                                                 (frac.codegen.target_vectors: on-target law vectors)
+* tests/vectors/frac_paper_params.{c,h}         from comfort.toml (the paper's law, for tests/c/test_law.c)
 * docs/calibration.md (the plausibility table)  from frac.calibration.limits and the default calibration
                                                 (frac.codegen.calibration_doc)
 
@@ -34,6 +35,7 @@ from frac.codegen import (
     codec,
     codec_vectors,
     fam_tables,
+    paper_params,
     target_vectors,
     xcp_map,
 )
@@ -57,6 +59,7 @@ def all_outputs() -> dict[Path, str]:
     files.update(fam_tables.outputs(cal))
     files.update(calibration_header.outputs(cal))
     files.update(target_vectors.outputs(cal))
+    files.update(paper_params.outputs())
     files.update(xcp_map.outputs())
     files.update(a2l.outputs(cal))
     files.update(calibration_doc.outputs())

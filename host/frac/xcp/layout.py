@@ -134,6 +134,7 @@ WRITABLE_KEYS: dict[str, str] = {
     "force_limit": "actuator.force_limit_n",  # whole newtons up to the DBC's actuator range
     "k0": "frac.nominal_stiffness_n_per_m",
     "c0": "frac.nominal_damping_n_s_per_m",
+    "c0_hi": "frac.nominal_damping_above_split_n_s_per_m",
     "m0": "frac.nominal_mass_kg",
 }
 
@@ -150,7 +151,7 @@ FAM_LAMBDA_LIMITS = (0.0, 100.0)  # 1/s: as lambda of the constant-gains mode
 FAM_KD_LIMITS = (0.0, 100_000.0)  # N s/m: as K_D of the constant-gains mode
 
 #: frac_params fields that are in the map: the law constants (not the version, not the table pointers)
-_MAPPED = [f[0] for f in FracParams._fields_ if f[0] not in ("version", "fam_lambda", "fam_kd")]
+_MAPPED = [f[0] for f in FracParams._fields_ if f[0] not in ("version", "reserved", "fam_lambda", "fam_kd")]
 CAL_FIRST = getattr(FracParams, _MAPPED[0]).offset
 CAL_END = getattr(FracParams, _MAPPED[-1]).offset + getattr(FracParams, _MAPPED[-1]).size
 
