@@ -37,9 +37,10 @@ def _user_errors() -> tuple[type[BaseException], ...]:
     from frac.report.cli import ReportError
     from frac.road import RoadError
     from frac.simulate import SimulationError
+    from frac.tune.errors import TuneError
 
     return (CliError, CalibrationError, ControllerError, RoadError, SimulationError, PlantError, MetricsError, FrfError,
-            FrontierError, ReportError)  # fmt: skip
+            FrontierError, ReportError, TuneError)  # fmt: skip
 
 
 # ---------------------------------------------------------------------------
@@ -678,6 +679,7 @@ def build_parser() -> argparse.ArgumentParser:
     from frac.controllers import CONTROLLER_HELP
     from frac.frontier.cli import add_parser as add_frontier_parser
     from frac.report.cli import add_parser as add_report_parser
+    from frac.tune.cli import add_parser as add_tune_parser
 
     controllers_help = "; ".join(f"{k}: {v}" for k, v in CONTROLLER_HELP.items())
     parser = argparse.ArgumentParser(
@@ -701,6 +703,7 @@ def build_parser() -> argparse.ArgumentParser:
     _add_busload_parser(sub)
     add_frontier_parser(sub)
     add_report_parser(sub)
+    add_tune_parser(sub)
     return parser
 
 

@@ -116,7 +116,8 @@ def add_parser(subparsers: Any) -> argparse.ArgumentParser:
     return p
 
 
-def _cases(args: argparse.Namespace) -> list[Any]:
+def road_cases(args: argparse.Namespace) -> list[Any]:
+    """The road cases of ``--road-class`` and ``--speed`` (default: the standard two)."""
     from frac.frontier.measure import STANDARD_CASES, RoadCase
     from frac.road import ISO8608_CLASS_GD_N0_M3
 
@@ -171,7 +172,7 @@ def run(args: argparse.Namespace) -> int:
     from frac.simulate import stderr_progress
 
     controllers, travel_scales, tyre_scales = _check(args)
-    cases = _cases(args)
+    cases = road_cases(args)
     cals = _calibrations(args)
     seeds = tuple(range(args.seeds))
     out_dir = args.out

@@ -20,6 +20,7 @@ from numpy.typing import NDArray
 from frac.calibration import Calibration
 from frac.corners import CORNERS
 from frac.linear_model import LinearFullCar
+from frac.plant import Imperfections, PlantParams
 
 FloatArray = NDArray[np.float64]
 
@@ -75,9 +76,19 @@ def _force_rows(k: int, n: int) -> tuple[FloatArray, FloatArray, FloatArray]:
     return np.zeros((k, n)), np.zeros((k, k)), np.eye(k)
 
 
-def full_car(calibration: Calibration) -> CarModel:
-    """The 7-DOF full car of the calibration, linearised about static equilibrium (14 states)."""
-    car = LinearFullCar.from_calibration(calibration)
+def static_tyre_load_n(params: PlantParams, gravity_m_per_s2: float) -> FloatArray:
+    """Static tyre load per corner of the (possibly laden) car: lever-rule share of its sprung mass plus unsprung."""
+    a, b = params.cg_to_front_axle_m, params.cg_to_rear_axle_m
+    c, d = params.cg_to_left_side_m, params.cg_to_right_side_m
+    front, rear, left, right = b / (a + b), a / (a + b), d / (c + d), c / (c + d)
+    share = params.sprung_mass_kg * np.array([front * left, front * right, rear * left, rear * right])
+    return np.asarray((share + np.asarray(params.unsprung_mass_kg)) * gravity_m_per_s2)
+
+
+def full_car(calibration: Calibration, imperfections: Imperfections | None = None) -> CarModel:
+    """The 7-DOF full car of the calibration (with ``imperfections``, e.g. a payload), linearised about
+    static equilibrium (14 states); tyre-load ratios are to the static load of that car (laden, if so)."""
+    car = LinearFullCar.from_calibration(calibration, imperfections)
     names = ("bounce_acceleration_m_per_s2", *(f"deflection_{c}_m" for c in CORNERS),
              *(f"tyre_force_{c}_n" for c in CORNERS))  # fmt: skip
     c, d = car.output_matrices(names)
@@ -93,8 +104,8 @@ def full_car(calibration: Calibration) -> CarModel:
         c=np.vstack([c, fc, ca]),
         d_z=np.vstack([d[:, :4], fz, da[:, :4]]),
         d_u=np.vstack([d[:, 4:], fu, da[:, 4:]]),
-        static_tyre_load_n=np.asarray(calibration.vehicle.static_tyre_load_n()),
-        sprung_mass_kg=calibration.vehicle.sprung_mass_kg,
+        static_tyre_load_n=static_tyre_load_n(car.params, calibration.vehicle.gravity_m_per_s2),
+        sprung_mass_kg=car.params.sprung_mass_kg,
     )
 
 

@@ -35,16 +35,16 @@ def _atomic(path: Path, data: bytes) -> None:
 
 
 class OutputFolder:
-    """A folder that holds one report run."""
+    """A folder that holds one run; ``owned`` are the glob patterns of the files a run of this kind writes."""
 
-    def __init__(self, path: Path, manifest: dict[str, Any]) -> None:
+    def __init__(self, path: Path, manifest: dict[str, Any], owned: tuple[str, ...] = OWNED_PATTERNS) -> None:
         self.path = path
         self.files: list[str] = []
         self.started = time.time()
         self.manifest = {"complete": False, "started_utc": _utc(self.started), **manifest}
         try:
             path.mkdir(parents=True, exist_ok=True)
-            for pattern in OWNED_PATTERNS:
+            for pattern in (*owned, MANIFEST):
                 for stale in path.glob(pattern):
                     stale.unlink()
         except OSError as exc:

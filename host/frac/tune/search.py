@@ -1,0 +1,137 @@
+"""The search: scipy's differential evolution over the free parameters, constraints handled by DE itself.
+
+``scipy.optimize.differential_evolution`` with the constraint vector of
+:meth:`frac.tune.problem.Problem.evaluate` as a ``NonlinearConstraint`` (every entry ≤ 1, plus
+stability): DE ranks a feasible trial above an infeasible one and two infeasible ones by their
+total violation (Lampinen's rule), so there is no penalty weight to choose and the winner is
+feasible whenever any candidate was. Seeded (``seed``), Latin-hypercube start with the base
+calibration's point added when it lies inside the bounds, one worker, immediate updating: a
+run is reproducible on any machine. No gradient polish by default (with constraints scipy would
+polish with trust-constr, hundreds of evaluations for a fraction of a percent).
+
+Every evaluated candidate is kept (the Pareto plot shows them). Ctrl-C stops the search; the
+best candidate so far is returned with ``interrupted = True``.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from collections.abc import Callable
+from dataclasses import dataclass, field
+
+import numpy as np
+from numpy.typing import NDArray
+from scipy import optimize
+from threadpoolctl import threadpool_limits
+
+from frac.tune.params import LawPoint, SearchSpace
+from frac.tune.problem import UNSTABLE_USAGE, Candidate, Problem
+
+FloatArray = NDArray[np.float64]
+
+DEFAULT_MAXITER = 30
+DEFAULT_POPSIZE = 10
+DEFAULT_SEED = 1
+DEFAULT_TOL = 1e-3
+
+#: called after every generation with (generation, evaluations so far, best candidate so far)
+GenerationCallback = Callable[[int, int, Candidate | None], None]
+
+
+@dataclass(frozen=True)
+class SearchSettings:
+    seed: int = DEFAULT_SEED
+    maxiter: int = DEFAULT_MAXITER
+    popsize: int = DEFAULT_POPSIZE
+    tol: float = DEFAULT_TOL
+    polish: bool = False
+
+    def as_dict(self) -> dict[str, object]:
+        return {"optimizer": "scipy.optimize.differential_evolution", "seed": self.seed, "maxiter": self.maxiter,
+                "popsize": self.popsize, "tol": self.tol, "polish": self.polish, "init": "latinhypercube",
+                "strategy": "best1bin", "workers": 1, "updating": "immediate"}  # fmt: skip
+
+
+@dataclass
+class SearchResult:
+    best: Candidate
+    history: list[Candidate] = field(default_factory=list)
+    generations: int = 0
+    interrupted: bool = False
+    message: str = ""
+    seconds: float = 0.0
+
+    @property
+    def evaluations(self) -> int:
+        return len(self.history)
+
+
+def better(a: Candidate, b: Candidate | None) -> bool:
+    """Feasible beats infeasible; then lower comfort (feasible) or lower worst usage (infeasible)."""
+    if b is None:
+        return True
+    if a.feasible != b.feasible:
+        return a.feasible
+    return a.comfort < b.comfort if a.feasible else a.max_usage < b.max_usage
+
+
+def search(problem: Problem, space: SearchSpace, settings: SearchSettings, base: LawPoint | None = None,
+           on_generation: GenerationCallback | None = None) -> SearchResult:  # fmt: skip
+    """Run the search (module docstring); with no free parameter, evaluate the fixed point."""
+    started = time.perf_counter()
+    history: list[Candidate] = []
+    best: list[Candidate | None] = [None]
+    cache: dict[bytes, Candidate] = {}
+
+    def candidate(x: FloatArray) -> Candidate:
+        key = np.asarray(x, dtype=np.float64).tobytes()
+        if key not in cache:
+            if len(cache) > 256:
+                cache.clear()
+            c = cache[key] = problem.evaluate(space.point(x))
+            history.append(c)
+            if better(c, best[0]):
+                best[0] = c
+        return cache[key]
+
+    def objective(x: FloatArray) -> float:
+        c = candidate(x)
+        return c.comfort if math.isfinite(c.comfort) else UNSTABLE_USAGE
+
+    def constraint(x: FloatArray) -> FloatArray:
+        c = candidate(x)
+        return np.append(c.usage, 0.0 if c.stable else UNSTABLE_USAGE)
+
+    generation = [0]
+
+    def callback(intermediate_result: optimize.OptimizeResult) -> None:
+        generation[0] += 1
+        if on_generation is not None:
+            on_generation(generation[0], len(history), best[0])
+
+    with threadpool_limits(limits=1, user_api="blas"):
+        if not space.free:
+            c = candidate(np.zeros(0))
+            return SearchResult(c, history, 0, False, "no free parameter: the fixed point evaluated",
+                                time.perf_counter() - started)  # fmt: skip
+        x0 = None
+        if base is not None:
+            values = base.as_dict()
+            x = np.array([values[n] for n in space.free])
+            if all(lo <= v <= hi for v, (lo, hi) in zip(x, space.bounds, strict=True)):
+                x0 = x
+        interrupted, message = False, ""
+        try:
+            res = optimize.differential_evolution(
+                objective, list(space.bounds), args=(), strategy="best1bin", maxiter=settings.maxiter,
+                popsize=settings.popsize, tol=settings.tol, seed=settings.seed, callback=callback,
+                polish=settings.polish, init="latinhypercube", updating="immediate", workers=1, x0=x0,
+                constraints=optimize.NonlinearConstraint(constraint, -np.inf, 1.0),
+            )  # fmt: skip
+            message = str(res.message)
+        except KeyboardInterrupt:
+            interrupted, message = True, "interrupted (Ctrl-C): best candidate so far"
+    final = best[0]
+    assert final is not None
+    return SearchResult(final, history, generation[0], interrupted, message, time.perf_counter() - started)
