@@ -2,11 +2,13 @@
 
 Plant: :func:`frac.frontier.model.full_car` (14 states, outputs heave acceleration, travel,
 dynamic tyre load, force, pitch and roll acceleration), laden by a payload if asked. Each
-corner's law (:mod:`frac.tune.linear_law`) reads that corner's ``[δ, δ̇, v]`` and its force
-reaches the car after the control path's delay, ``DELAY_PERIODS`` control periods (the
-zero-order hold's half period plus the one-sample lag of the law's filter states, which are
-updated after the output), written as a first-order Padé section per corner (phase error
-below 6e-4 rad at 20 Hz). Figures (:class:`LinearFigures`):
+corner's law (:mod:`frac.tune.linear_law`) reads that corner's ``[δ, δ̇, v]``; the sampled law's
+timing is kept as two delays per corner, each a first-order Padé section (phase error below
+1e-4 rad at 20 Hz): the force is held over the period (zero-order hold: T/2), and the filter
+states q, r, b are updated after the output from held samples, so their part of the force lags
+a further T/2 (the discrete lag ``η ← η + β (m − η)`` is the exact ZOH sample of the continuous
+one). Measured against ``frac simulate`` on the same road: a uniform 1.5 T delay was 3 % off
+in RMS heave acceleration for a law with a damping split; these two are within 1 %. Figures (:class:`LinearFigures`):
 
 * random roads: RMS heave acceleration (unweighted and ISO 2631 Wk), travel, dynamic tyre
   load and force per corner, integrated exactly against the ISO 8608 road spectrum with the
@@ -43,8 +45,10 @@ from frac.tune.linear_law import CornerLaw
 
 FloatArray = NDArray[np.float64]
 
-#: Control path delay in control periods (module docstring; checked against frac simulate by tests/python/test_tune.py).
-DELAY_PERIODS = 1.5
+#: Delays of the sampled law in control periods (module docstring; checked against frac simulate by test_tune.py):
+#: the held output, and the extra lag of the filter states (updated after the output, from held samples).
+OUTPUT_DELAY_PERIODS = 0.5
+FILTER_LAG_PERIODS = 0.5
 #: Heave-dwell bands: the bounce gain at this frequency, the tyre-load peak over this band (Hz).
 BOUNCE_HZ = 1.0
 WHEEL_HOP_BAND_HZ = (5.0, 14.0)
@@ -110,28 +114,40 @@ def _block_diag(blocks: Sequence[FloatArray], rows: int, cols: int) -> FloatArra
     return out
 
 
-def closed_loop(model: CarModel, measurements: FloatArray, laws: Sequence[CornerLaw], delay_s: float) -> ClosedLoop:
+def _pade_stage(a: FloatArray, u: FloatArray, delay_s: float) -> tuple[FloatArray, FloatArray]:
+    """Append a first-order Padé delay to the signals ``u = u @ X`` (k rows) of ``Ẋ = a X``: new states w with
+    ``ẇ = (2/T)(u − w)``; returns the grown ``a`` and the delayed signals ``2 w − u`` over the grown state."""
+    k, nx = u.shape
+    p = 2.0 / delay_s
+    grown = np.block([[a, np.zeros((nx, k))], [p * u, -p * np.eye(k)]])
+    return grown, np.hstack([-u, 2.0 * np.eye(k)])
+
+
+def closed_loop(model: CarModel, measurements: FloatArray, laws: Sequence[CornerLaw], period_s: float) -> ClosedLoop:
     """The closed loop of ``model`` with the per-corner ``laws`` on ``measurements`` (12, 14) rows [δ, δ̇, v] per
-    corner, the forces delayed by ``delay_s`` (first-order Padé; none for 0)."""
+    corner, sampled every ``period_s`` (module docstring: the filter path lags T/2 more than the direct one, the
+    output T/2; first-order Padé sections; ``period_s = 0``: continuous)."""
     n, k = model.a.shape[0], model.n_corners
     ns = sum(law.n_states for law in laws)
     ac = _block_diag([law.a for law in laws], ns, ns)
     bc = _block_diag([law.b for law in laws], ns, 3 * k) @ measurements  # η̇ = ac η + bc x
     cc = _block_diag([law.c for law in laws], k, ns)
     dc = _block_diag([law.d for law in laws], k, 3 * k) @ measurements  # u = cc η + dc x
-    if delay_s > 0.0:  # w' = (2/T)(u − w), applied force = 2 w − u
-        p = 2.0 / delay_s
-        ku = np.hstack([-dc, -cc, 2.0 * np.eye(k)])  # applied force over X = [x, η, w]
-        a = np.block([[model.a, np.zeros((n, ns)), np.zeros((n, k))],
-                      [bc, ac, np.zeros((ns, k))],
-                      [p * dc, p * cc, -p * np.eye(k)]])  # fmt: skip
-    else:
-        ku = np.hstack([dc, cc])
-        a = np.block([[model.a, np.zeros((n, ns))], [bc, ac]])
+    a = np.block([[model.a, np.zeros((n, ns))], [bc, ac]])
+    filtered = np.hstack([np.zeros((k, n)), cc])
+    direct = np.hstack([dc, np.zeros((k, ns))])
+    if period_s > 0.0 and ns:
+        a, filtered = _pade_stage(a, filtered, FILTER_LAG_PERIODS * period_s)
+        direct = np.hstack([direct, np.zeros((k, a.shape[0] - direct.shape[1]))])
+    commanded = applied = direct + filtered
+    if period_s > 0.0:
+        a, applied = _pade_stage(a, commanded, OUTPUT_DELAY_PERIODS * period_s)
+        commanded = np.hstack([commanded, np.zeros((k, k))])
     nx = a.shape[0]
-    a[:n] += model.b_u @ ku
+    a[:n] += model.b_u @ applied
     b = np.vstack([model.b_z, np.zeros((nx - n, k))])
-    c = np.hstack([model.c, np.zeros((model.c.shape[0], nx - n))]) + model.d_u @ ku
+    # outputs as frac simulate samples them: at t_k with the force commanded at t_k (docs/tuning.md §2)
+    c = np.hstack([model.c, np.zeros((model.c.shape[0], nx - n))]) + model.d_u @ commanded
     return ClosedLoop(a, b, c, model.d_z.copy())
 
 
@@ -178,7 +194,7 @@ class LinearCar:
         c, d = LinearFullCar.from_calibration(cal, imp).output_matrices(_MEASUREMENTS)
         assert not np.any(d), "corner measurements have no feed-through"
         self.measurements = c
-        self.delay_s = DELAY_PERIODS * cal.timing.control_period_s
+        self.period_s = cal.timing.control_period_s
         self.cases = tuple(cases)
         self.grids = {case.key: SpectralGrid.build(RoadSpectrum.for_vehicle(cal.vehicle, case.road_class,
                                                                             case.speed_m_per_s), grid_points)
@@ -196,7 +212,7 @@ class LinearCar:
 
     def figures(self, laws: Sequence[CornerLaw]) -> LinearFigures:
         m = self.model
-        loop = closed_loop(m, self.measurements, laws, self.delay_s)
+        loop = closed_loop(m, self.measurements, laws, self.period_s)
         pole = float(np.max(np.linalg.eigvals(loop.a).real))
         nan4 = np.full(N_CORNERS, math.nan)
         if pole >= 0.0:  # no steady state: figures are meaningless
