@@ -232,7 +232,9 @@ def run(args: argparse.Namespace) -> int:
     out.write_text("tuned.toml", text)
     doc.update({
         "search_result": {"evaluations": result.evaluations, "generations": result.generations,
-                          "seconds": result.seconds, "message": result.message, "interrupted": result.interrupted},
+                          "seconds": result.seconds, "message": result.message, "interrupted": result.interrupted,
+                          "per_generation": [{"generation": g, "evaluations": n, "seconds": t, "best_comfort": c,
+                                              "best_feasible": f} for g, n, t, c, f in result.progress]},
         "winner": {"tuned_keys": keys.as_dict(), "linear": written.as_dict()},
         "candidates": [{"parameters": c.point.as_dict(), "stable": c.stable, "feasible": c.feasible,
                         "comfort": c.comfort, "worst_tyre": c.worst_tyre, "worst_travel": c.worst_travel,

@@ -61,6 +61,8 @@ class SearchResult:
     interrupted: bool = False
     message: str = ""
     seconds: float = 0.0
+    #: after each generation: (generation, evaluations, seconds, best comfort, best feasible)
+    progress: list[tuple[int, int, float, float, bool]] = field(default_factory=list)
 
     @property
     def evaluations(self) -> int:
@@ -104,9 +106,13 @@ def search(problem: Problem, space: SearchSpace, settings: SearchSettings, base:
         return np.append(c.usage, 0.0 if c.stable else UNSTABLE_USAGE)
 
     generation = [0]
+    log: list[tuple[int, int, float, float, bool]] = []
 
     def callback(intermediate_result: optimize.OptimizeResult) -> None:
         generation[0] += 1
+        b = best[0]
+        if b is not None:
+            log.append((generation[0], len(history), time.perf_counter() - started, b.comfort, b.feasible))
         if on_generation is not None:
             on_generation(generation[0], len(history), best[0])
 
@@ -134,4 +140,4 @@ def search(problem: Problem, space: SearchSpace, settings: SearchSettings, base:
             interrupted, message = True, "interrupted (Ctrl-C): best candidate so far"
     final = best[0]
     assert final is not None
-    return SearchResult(final, history, generation[0], interrupted, message, time.perf_counter() - started)
+    return SearchResult(final, history, generation[0], interrupted, message, time.perf_counter() - started, log)
