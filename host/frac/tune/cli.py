@@ -23,16 +23,16 @@ Search the FRAC law's calibration for the most ride comfort within road-holding 
 (coherent left/right tracks, rear delayed).
 
 Searched (docs/tuning.md): tau0 (reference time constant, s), lambda and kd (the schedule's gains at its
-centre, set through frac.schedule.SF2_lambda / SF2_KD), k0_share, c0_share, c0_hi (nominal stiffness,
-body-band damping and damping above the split as shares of the vehicle's spring and damper) and split_hz
-(the damping split f_c). Each candidate is evaluated exactly on the linearised closed loop (the fuzzy
-schedule frozen at its centre, robust and adaptive terms left out; the control path's 1.5-period delay
-kept): RMS heave acceleration (unweighted and ISO 2631 Wk), travel and dynamic tyre load per corner on each
-road, the heave sine dwell (1 Hz bounce gain, wheel-hop tyre-load peak) and the limited ramp, all as ratios
-to passive. Comfort = mean over cars and roads of (heave + Wk heave) / 2, minimised by
-scipy.optimize.differential_evolution (seeded: the same command gives the same calibration) with the
-constraints handled by DE (feasible first). The winner is then simulated with the real law (fuzzy schedule,
-robust and adaptive terms, force limit) in the time domain and set beside the linear prediction.
+centre, set through frac.schedule.SF2_lambda / SF2_KD), k0_share, c0_share, c0_hi (nominal stiffness, body-
+band damping and damping above the split as shares of the vehicle's spring and damper) and split_hz (the
+damping split f_c). Each candidate is evaluated exactly on the linearised closed loop (the fuzzy schedule
+frozen at its centre, robust and adaptive terms left out; the sampled law's timing kept: it reproduces frac
+simulate on the same road to 0.02 %): RMS heave acceleration (unweighted and ISO 2631 Wk), travel and dynamic
+tyre load per corner on each road, the heave sine dwell (1 Hz bounce gain, wheel-hop tyre-load peak) and the
+limited ramp, all as ratios to passive. Comfort = mean over cars and roads of (heave + Wk heave) / 2,
+minimised by scipy.optimize.differential_evolution (seeded: the same command gives the same calibration) with
+the constraints handled by DE (feasible first). The winner is then simulated with the real law (fuzzy
+schedule, robust and adaptive terms, force limit) in the time domain and set beside the linear prediction.
 
 Writes to --out: tuned.toml (the base calibration with only the tuned [frac] keys changed, comments kept),
 tune.json (settings, bounds, constraints, the winner's linear and time-domain figures, every candidate's
