@@ -183,8 +183,9 @@ def test_tune_command_writes_a_calibration_whose_figures_it_reports(tmp_path: Pa
     assert _frac(*TINY, "--verify-duration", "2", "--out", str(out)) in (0, 1)  # 1: nothing feasible in 28 trials
     doc = json.loads((out / "tune.json").read_text())
     run = json.loads((out / "run.json").read_text())
-    assert doc["complete"] and run["complete"]
-    assert sorted(run["files"]) == ["tune.json", "tune_pareto.png", "tuned.toml"]
+    assert doc["complete"] and run["status"] == "complete" and run["command"] == "tune"
+    assert sorted(f["name"] for f in run["files"]) == ["tune.json", "tune_pareto.png", "tuned.toml"]
+    assert all(f["sha256"] for f in run["files"])
     assert (out / "tune_pareto.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
     assert doc["search_result"]["evaluations"] == len(doc["candidates"]) >= 14  # 2 x 7 initial + 1 generation
     tuned = load_calibration(out / "tuned.toml")
@@ -229,3 +230,26 @@ def test_bad_options_fail_in_one_line_and_write_nothing(tmp_path: Path, bad: lis
     err = capsys.readouterr().err
     assert err.startswith("frac: error:") and len(err.strip().splitlines()) == 1, err
     assert not out.exists()
+
+
+def test_ctrl_c_during_the_search_keeps_the_best_so_far(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
+    from frac.tune import problem as problem_module
+
+    evaluate = problem_module.Problem.evaluate
+    calls = [0]
+
+    def interrupted_once(self: Problem, point: LawPoint) -> object:
+        calls[0] += 1
+        if calls[0] == 11:  # Ctrl-C in the middle of the initial population
+            raise KeyboardInterrupt
+        return evaluate(self, point)
+
+    monkeypatch.setattr(problem_module.Problem, "evaluate", interrupted_once)
+    out = tmp_path / "i"
+    assert _frac(*TINY, "--out", str(out)) == 130
+    run = json.loads((out / "run.json").read_text())
+    doc = json.loads((out / "tune.json").read_text())
+    assert run["status"] == "interrupted" and doc["interrupted"] and not doc["complete"]
+    assert len(doc["candidates"]) == 10
+    assert {f["name"] for f in run["files"]} == {"tune.json", "tuned.toml"}
+    load_calibration(out / "tuned.toml")

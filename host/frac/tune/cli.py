@@ -7,7 +7,6 @@ Hooked into :mod:`frac.cli` by :func:`add_parser`; :func:`run` is the command. U
 from __future__ import annotations
 
 import argparse
-import json
 import math
 import sys
 import time
@@ -59,7 +58,6 @@ _CONSTRAINT_OPTIONS = (
     ("bounce_gain", "--max-bounce-gain", 0.4, "heave-dwell bounce gain at 1 Hz, every car"),
     ("ramp_acc", "--max-ramp-acc", 0.5, "limited ramp RMS heave acceleration, every car"),
 )
-OWNED = ("tuned.toml", "tune.json", "tune_pareto.png")
 
 
 def add_parser(subparsers: Any) -> argparse.ArgumentParser:
@@ -115,6 +113,9 @@ def add_parser(subparsers: Any) -> argparse.ArgumentParser:
     g.add_argument("--no-frontier", action="store_true", help="leave the LQR frontier out of the plot (saves ~1 min)")
     g.add_argument("--no-plot", action="store_true", help="skip the PNG")
     g.add_argument("--quiet", action="store_true", help="no progress on stderr")
+    from frac.cli import add_results_options
+
+    add_results_options(p)
     p.set_defaults(func=run)
     return p
 
@@ -184,23 +185,29 @@ def _settings(args: argparse.Namespace) -> tuple[Any, ...]:
 
 
 def run(args: argparse.Namespace) -> int:
-    """The ``frac tune`` command."""
-    from frac.report.output import OutputFolder
+    """The ``frac tune`` command: every check, then the run in its claimed folder (docs/results.md)."""
+    from frac.cli import results_dir
+
+    settings = _settings(args)
+    with results_dir(args, "tune", [settings[0].source]) as rd:
+        return _run(args, rd.path, *settings)
+
+
+def _run(args: argparse.Namespace, out_dir: Path, base: Any, base_text: str, base_point: Any, payloads: list[float],
+         cases: list[Any], constraints: Any, space: Any, settings: Any) -> int:  # fmt: skip
+    from frac.results_dir import json_clean, write_json_atomic, write_text_atomic
     from frac.tune.calfile import checked_calibration, rewrite, tuned_keys
     from frac.tune.params import point_of_calibration
     from frac.tune.problem import Problem
     from frac.tune.search import search
 
-    base, base_text, base_point, payloads, cases, constraints, space, settings = _settings(args)
     started = time.perf_counter()
 
     def say(text: str) -> None:
         if not args.quiet:
             print(f"[{time.perf_counter() - started:6.1f} s] {text}", file=sys.stderr, flush=True)
 
-    command = "frac tune " + " ".join(sys.argv[2:]) if sys.argv[1:2] == ["tune"] else "frac tune (API)"
-    out = OutputFolder(args.out, {"command": command, "frac_version": __version__, "generator": "frac tune",
-                                  "base_calibration": base.source}, owned=OWNED)  # fmt: skip
+    command = "frac " + " ".join(getattr(args, "argv", ["tune"]))
     doc: dict[str, Any] = {
         "generator": "frac tune", "frac_version": __version__, "complete": False, "interrupted": False,
         "command": command,
@@ -213,7 +220,7 @@ def run(args: argparse.Namespace) -> int:
     }  # fmt: skip
 
     def write_doc() -> None:
-        out.write_text("tune.json", _json(doc))
+        write_json_atomic(out_dir / "tune.json", json_clean(doc), indent=1)
 
     write_doc()
     problem = Problem(base, payloads, cases, constraints, args.grid_points)
@@ -227,9 +234,9 @@ def run(args: argparse.Namespace) -> int:
     header = (f"# Tuned by `{command}` (frac {__version__}, {time.strftime('%Y-%m-%d', time.gmtime())}) from\n"
               f"# {base.source}: only the [frac] keys of docs/tuning.md were changed.\n")  # fmt: skip
     text = rewrite(base_text, keys, header)
-    tuned = checked_calibration(text, keys, str(args.out / "tuned.toml"))
+    tuned = checked_calibration(text, keys, str(out_dir / "tuned.toml"))
     written = problem.evaluate(point_of_calibration(tuned))  # the figures of the file as written (rounded)
-    out.write_text("tuned.toml", text)
+    write_text_atomic(out_dir / "tuned.toml", text)
     doc.update({
         "search_result": {"evaluations": result.evaluations, "generations": result.generations,
                           "seconds": result.seconds, "message": result.message, "interrupted": result.interrupted,
@@ -245,10 +252,8 @@ def run(args: argparse.Namespace) -> int:
     _print_winner(written, say)
     if not written.feasible:
         say("no candidate met every constraint: tuned.toml is the least violating one (see tune.json)")
-    if result.interrupted:
-        out.write_text("tune.json", _json(doc))
-        print(f"frac: interrupted: wrote the best candidate so far to {args.out}", file=sys.stderr)
-        return 130
+    if result.interrupted:  # the best so far is written; run.json says "interrupted", exit 130
+        raise KeyboardInterrupt
     frontier: list[Any] = []
     if not args.no_plot:
         if not args.no_frontier:
@@ -259,11 +264,8 @@ def run(args: argparse.Namespace) -> int:
             doc["frontier"] = [p.as_dict() for p in frontier]
         from frac.tune.plot import plot_pareto
 
-        png = args.out / ".tune_pareto.tmp.png"
-        plot_pareto(png, result.history, written, constraints, frontier,
+        plot_pareto(out_dir / "tune_pareto.png", result.history, written, constraints, frontier,  # atomic
                     f"frac tune: {len(result.history)} candidates, {len(payloads)} car(s) x {len(cases)} road(s)")
-        out.write_bytes("tune_pareto.png", png.read_bytes())
-        png.unlink()
         write_doc()
     if not args.no_verify:
         from frac.simulate import stderr_progress
@@ -283,9 +285,8 @@ def run(args: argparse.Namespace) -> int:
     doc["complete"] = True
     doc["seconds"] = time.perf_counter() - started
     write_doc()
-    out.finish(seconds=doc["seconds"], feasible=written.feasible)
     print(f"comfort {written.comfort:.3f} x passive ({'feasible' if written.feasible else 'INFEASIBLE'}); "
-          f"wrote tuned.toml, tune.json{'' if args.no_plot else ', tune_pareto.png'} to {args.out}")
+          f"wrote tuned.toml, tune.json{'' if args.no_plot else ', tune_pareto.png'} to {out_dir}")
     return 0 if written.feasible else 1
 
 
@@ -318,22 +319,3 @@ def _print_winner(c: Any, say: Any) -> None:
             f"{_fmt({k: float(max(v)) for k, v in r.tyre.items()})}, travel (worst corner) "
             f"{_fmt({k: float(max(v)) for k, v in r.travel.items()})}, bounce {r.bounce_gain:.3f}, "
             f"tyre peak (worst) {float(max(r.tyre_peak)):.3f}, ramp {r.ramp_acc:.3f}")
-
-
-def _clean(value: Any) -> Any:
-    """``value`` with numpy types as Python ones and non-finite numbers as null (strict JSON)."""
-    import numpy as np
-
-    if isinstance(value, dict):
-        return {str(k): _clean(v) for k, v in value.items()}
-    if isinstance(value, (list, tuple, np.ndarray)):
-        return [_clean(v) for v in value]
-    if isinstance(value, np.generic):
-        value = value.item()
-    if isinstance(value, float) and not math.isfinite(value):
-        return None
-    return value
-
-
-def _json(doc: dict[str, Any]) -> str:
-    return json.dumps(_clean(doc), indent=1, allow_nan=False) + "\n"
