@@ -60,6 +60,13 @@ _CONSTRAINT_OPTIONS = (
 )
 
 
+#: most cars of the batch, largest --grid-points and --verify-seeds
+MAX_CARS = 8
+MAX_PAYLOAD_KG = 5000.0
+MAX_GRID_POINTS = 20_000
+MAX_VERIFY_SEEDS = 100
+
+
 def add_parser(subparsers: Any) -> argparse.ArgumentParser:
     """Add ``tune`` to the ``frac`` sub-commands."""
     from frac.tune.params import PARAMETERS
@@ -139,6 +146,10 @@ def _payloads(text: str) -> list[float]:
         raise TuneError(f"--payload-kg takes comma-separated kilograms, got {text!r}") from None
     if not values or any(not (math.isfinite(v) and v >= 0.0) for v in values) or len(set(values)) != len(values):
         raise TuneError(f"--payload-kg takes distinct finite payloads >= 0 kg, got {text!r}")
+    if max(values) > MAX_PAYLOAD_KG:
+        raise TuneError(f"--payload-kg: at most {MAX_PAYLOAD_KG:g} kg, got {max(values):g}")
+    if len(values) > MAX_CARS:
+        raise TuneError(f"--payload-kg: at most {MAX_CARS} cars in the batch, got {len(values)}")
     return values
 
 
@@ -154,10 +165,11 @@ def _settings(args: argparse.Namespace) -> tuple[Any, ...]:
         raise TuneError("--maxiter must be >= 1 and --popsize >= 2")
     if not (math.isfinite(args.tol) and args.tol > 0.0):
         raise TuneError("--tol must be > 0")
-    if not (math.isfinite(args.verify_duration) and args.verify_duration > 0.0) or args.verify_seeds < 1:
-        raise TuneError("--verify-duration must be > 0 s and --verify-seeds >= 1")
-    if args.grid_points < 3:
-        raise TuneError("--grid-points must be >= 3")
+    if not (math.isfinite(args.verify_duration) and args.verify_duration > 0.0) or not (
+            1 <= args.verify_seeds <= MAX_VERIFY_SEEDS):
+        raise TuneError(f"--verify-duration must be > 0 s and --verify-seeds 1..{MAX_VERIFY_SEEDS}")
+    if not 3 <= args.grid_points <= MAX_GRID_POINTS:
+        raise TuneError(f"--grid-points must be 3..{MAX_GRID_POINTS}")
     constraints = Constraints(**{name: _ratio_or_off(getattr(args, opt[2:].replace("-", "_")), opt)
                                  for name, opt, _, _ in _CONSTRAINT_OPTIONS})  # fmt: skip
     base_path = args.calibration
@@ -180,15 +192,62 @@ def _settings(args: argparse.Namespace) -> tuple[Any, ...]:
     missing = [n for n, v in space.fixed.items() if not math.isfinite(v)]
     if missing:
         raise TuneError(f"the base calibration's {missing[0]} is not one share of the vehicle's: --fix it or --free it")
+    _check_reachable(base, base_text, space)
     search = SearchSettings(args.seed, args.maxiter, args.popsize, args.tol, args.polish)
     return base, base_text, base_point, payloads, cases, constraints, space, search
 
 
+def _check_reachable(base: Any, base_text: str, space: Any) -> None:
+    """Every calibration the search can write must load: the file at all lower and at all upper bounds (each key
+    depends on one parameter, monotonically) is written and parsed against the calibration's rows."""
+    from frac.tune.calfile import checked_calibration, rewrite, tuned_keys
+
+    for end, x in (("lower", [lo for lo, _ in space.bounds]), ("upper", [hi for _, hi in space.bounds])):
+        keys = tuned_keys(space.point(x), base)
+        try:
+            checked_calibration(rewrite(base_text, keys), keys, "tuned.toml")
+        except TuneError as exc:
+            what = str(exc).split(": ", 1)[-1]
+            raise TuneError(f"the search space's {end} bounds (or a --fix value) give a calibration FRAC refuses: "
+                            f"{what}") from None  # fmt: skip
+
+
+#: seconds of one linear evaluation per car and per road, and per car for the dwell, ramp and poles (measured on
+#: the 2-core development machine: 0.115 s CPU for 2 cars x 2 roads; docs/tuning.md §7)
+SECONDS_PER_CAR_ROAD = 0.012
+SECONDS_PER_CAR = 0.035
+
+
+def _estimate(args: argparse.Namespace, base: Any, n_free: int, n_cars: int, n_cases: int) -> Any:
+    """The run's time: the search's evaluations, the frontier's designs and the time-domain check's runs."""
+    from frac.frontier.cli import SECONDS_PER_DESIGN, SECONDS_PER_DESIGN_GRID_POINT
+    from frac.resources import Estimate
+    from frac.simulate import ALL_SIGNALS, estimate_simulation
+    from frac.tune.frontier_ref import budgets_around
+
+    evaluations = args.popsize * max(1, n_free) * (args.maxiter + 1) if n_free else 1
+    search_s = evaluations * n_cars * (SECONDS_PER_CAR + n_cases * SECONDS_PER_CAR_ROAD)
+    frontier_s = 0.0 if args.no_plot or args.no_frontier else (
+        len(budgets_around(1.0, 1.0)) * n_cases * 2 * (SECONDS_PER_DESIGN + args.grid_points
+                                                       * SECONDS_PER_DESIGN_GRID_POINT))  # fmt: skip
+    what = f"the search ({evaluations} evaluations of {n_cars} car(s) x {n_cases} road(s))"
+    if args.no_verify:
+        return Estimate(what, 0, 0, 0.0, 0.0, 0.0, search_s + frontier_s)
+    cars = n_cars * args.verify_seeds
+    one = estimate_simulation(base, args.verify_duration, cars, cars, ALL_SIGNALS, False)
+    return Estimate(f"{what} and {2 * n_cases} time-domain runs of {cars} car(s) x {args.verify_duration:g} s",
+                    one.n_steps, one.n_cars, one.recorded_bytes, one.road_bytes, one.other_bytes,
+                    search_s + frontier_s + 2 * n_cases * one.seconds)  # fmt: skip
+
+
 def run(args: argparse.Namespace) -> int:
     """The ``frac tune`` command: every check, then the run in its claimed folder (docs/results.md)."""
-    from frac.cli import results_dir
+    from frac.cli import limits_of, results_dir
+    from frac.resources import plan
 
     settings = _settings(args)
+    base, payloads, cases, space = settings[0], settings[3], settings[4], settings[6]
+    plan(_estimate(args, base, len(space.free), len(payloads), len(cases)), limits_of(args))
     with results_dir(args, "tune", [settings[0].source]) as rd:
         return _run(args, rd.path, *settings)
 
