@@ -285,7 +285,7 @@ def _run(args: argparse.Namespace, out_dir: Path, base: Any, base_text: str, bas
     problem = Problem(base, payloads, cases, constraints, args.grid_points)
     say(f"{len(problem.cars)} car(s) x {len(cases)} road(s); searching {', '.join(space.free) or 'nothing'} "
         f"(population {settings.popsize * max(1, len(space.free))}, at most {settings.maxiter} generations)")
-    result = _search_with_progress(problem, space, settings, base_point, args.quiet, search)
+    result = _search_with_progress(problem, space, settings, args.quiet, search)
     best = result.best
     say(f"search: {result.evaluations} evaluations, {result.generations} generations, {result.seconds:.0f} s; "
         f"{result.message}")
@@ -349,7 +349,7 @@ def _run(args: argparse.Namespace, out_dir: Path, base: Any, base_text: str, bas
     return 0 if written.feasible else 1
 
 
-def _search_with_progress(problem: Any, space: Any, settings: Any, base_point: Any, quiet: bool, search: Any) -> Any:
+def _search_with_progress(problem: Any, space: Any, settings: Any, quiet: bool, search: Any) -> Any:
     from tqdm import tqdm
 
     bar = tqdm(total=settings.maxiter, unit="gen", desc="frac tune", disable=quiet, file=sys.stderr,
@@ -362,7 +362,7 @@ def _search_with_progress(problem: Any, space: Any, settings: Any, base_point: A
                                 f"{'' if best.feasible else ' (infeasible)'}")  # fmt: skip
 
     try:
-        return search(problem, space, settings, base_point, on_generation)
+        return search(problem, space, settings, on_generation)
     finally:
         bar.close()
 

@@ -2,12 +2,15 @@
 
 ``scipy.optimize.differential_evolution`` with the constraint vector of
 :meth:`frac.tune.problem.Problem.evaluate` as a ``NonlinearConstraint`` (every entry ≤ 1, plus
-stability): DE ranks a feasible trial above an infeasible one and two infeasible ones by their
-total violation (Lampinen's rule), so there is no penalty weight to choose and the winner is
-feasible whenever any candidate was. Seeded (``seed``), Latin-hypercube start with the base
-calibration's point added when it lies inside the bounds, one worker, immediate updating: a
-run is reproducible on any machine. No gradient polish by default (with constraints scipy would
-polish with trust-constr, hundreds of evaluations for a fraction of a percent).
+stability): DE ranks a feasible trial above an infeasible one and two infeasible ones by their total
+violation (Lampinen's rule), so there is no penalty weight to choose and the winner is feasible
+whenever any candidate was. Seeded (``seed``), Latin-hypercube start, one worker, immediate
+updating: a run is reproducible on any machine. The base calibration's own values of the free
+parameters are deliberately not put into the start population: the result depends only on the
+vehicle, the fixed values, the bounds and the settings, so a calibration tuned from the default file
+is reproduced from that very file once it holds the result. No gradient polish by default (with
+constraints scipy would polish with trust-constr, hundreds of evaluations for a fraction of a
+percent).
 
 Every evaluated candidate is kept (the Pareto plot shows them). Ctrl-C stops the search; the
 best candidate so far is returned with ``interrupted = True``.
@@ -25,7 +28,7 @@ from numpy.typing import NDArray
 from scipy import optimize
 from threadpoolctl import threadpool_limits
 
-from frac.tune.params import LawPoint, SearchSpace
+from frac.tune.params import SearchSpace
 from frac.tune.problem import UNSTABLE_USAGE, Candidate, Problem
 
 FloatArray = NDArray[np.float64]
@@ -78,7 +81,7 @@ def better(a: Candidate, b: Candidate | None) -> bool:
     return a.comfort < b.comfort if a.feasible else a.max_usage < b.max_usage
 
 
-def search(problem: Problem, space: SearchSpace, settings: SearchSettings, base: LawPoint | None = None,
+def search(problem: Problem, space: SearchSpace, settings: SearchSettings,
            on_generation: GenerationCallback | None = None) -> SearchResult:  # fmt: skip
     """Run the search (module docstring); with no free parameter, evaluate the fixed point."""
     started = time.perf_counter()
@@ -121,18 +124,12 @@ def search(problem: Problem, space: SearchSpace, settings: SearchSettings, base:
             c = candidate(np.zeros(0))
             return SearchResult(c, history, 0, False, "no free parameter: the fixed point evaluated",
                                 time.perf_counter() - started)  # fmt: skip
-        x0 = None
-        if base is not None:
-            values = base.as_dict()
-            x = np.array([values[n] for n in space.free])
-            if all(lo <= v <= hi for v, (lo, hi) in zip(x, space.bounds, strict=True)):
-                x0 = x
         interrupted, message = False, ""
         try:
             res = optimize.differential_evolution(
                 objective, list(space.bounds), args=(), strategy="best1bin", maxiter=settings.maxiter,
                 popsize=settings.popsize, tol=settings.tol, seed=settings.seed, callback=callback,
-                polish=settings.polish, init="latinhypercube", updating="immediate", workers=1, x0=x0,
+                polish=settings.polish, init="latinhypercube", updating="immediate", workers=1,
                 constraints=optimize.NonlinearConstraint(constraint, -np.inf, 1.0),
             )  # fmt: skip
             message = str(res.message)
