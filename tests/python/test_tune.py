@@ -19,6 +19,7 @@ fail in one line with nothing written.
 from __future__ import annotations
 
 import json
+import re
 import tomllib
 from pathlib import Path
 
@@ -131,8 +132,9 @@ def test_rewrite_keeps_comments_and_multiline_arrays_and_adds_missing_keys(calib
     text = Path(calibration.source).read_text(encoding="utf-8")
     # an older-style file: a multi-line array and no split keys
     lines = [ln for ln in text.splitlines() if not ln.startswith(("nominal_damping_above_split", "damping_split_hz"))]
-    old = "\n".join(lines).replace('nominal_stiffness_n_per_m = "vehicle"',
-                                   "nominal_stiffness_n_per_m = [  # K0\n  16000.0, 16000.0,\n  20000.0, 20000.0,\n]")
+    old = re.sub(r"(?m)^nominal_stiffness_n_per_m = .*$",
+                 "nominal_stiffness_n_per_m = [  # K0\n  16000.0, 16000.0,\n  20000.0, 20000.0,\n]", "\n".join(lines))
+    assert "  20000.0, 20000.0,\n]" in old
     keys = tuned_keys(SPLIT, calibration)
     new = rewrite(old, keys)
     cal = checked_calibration(new, keys, "x.toml")

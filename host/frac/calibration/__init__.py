@@ -275,7 +275,7 @@ class _Table:
         return (out[0], out[1], out[2], out[3])
 
     def corners_or(
-        self, name: str, keyword: str, default: tuple[float, float, float, float], *, non_negative: bool = False
+        self, name: str, keyword: str, default: tuple[float, float, float, float]
     ) -> tuple[float, float, float, float]:
         """``keyword`` (the values ``default``, derived from other keys) or four numbers; both within the row."""
         key = self._key(name)
@@ -284,7 +284,7 @@ class _Table:
             for i, item in enumerate(default):
                 problem = limit(key).violation(f"{key}[{i}]", item)
                 if problem is not None:
-                    raise CalibrationError(f"{problem}; \"{keyword}\" gives these values: set them explicitly")
+                    raise CalibrationError(f'{problem}; "{keyword}" gives these values: set them explicitly')
             return default
         if isinstance(value, str):
             raise CalibrationError(f"'{key}' must be \"{keyword}\" or a list of 4 numbers, got {value!r}")
@@ -419,13 +419,11 @@ def _parse_frac(t: _Table, vehicle: Vehicle) -> FracGains:
         constant_lambda_per_s=t.number("constant_lambda_per_s"),
         schedule=_parse_schedule(t.table("schedule")),
         nominal_damping_above_split_n_s_per_m=(
-            t.corners_or(
-                "nominal_damping_above_split_n_s_per_m", "vehicle", vehicle.damping_n_s_per_m, non_negative=True
-            )
+            t.corners_or("nominal_damping_above_split_n_s_per_m", "vehicle", vehicle.damping_n_s_per_m)
             if "nominal_damping_above_split_n_s_per_m" in t.data
             else c0
         ),
-        damping_split_hz=t.number("damping_split_hz", non_negative=True) if "damping_split_hz" in t.data else 0.0,
+        damping_split_hz=t.number("damping_split_hz") if "damping_split_hz" in t.data else 0.0,
     )
     if gains.damping_split_hz == 0.0 and gains.nominal_damping_above_split_n_s_per_m != c0:
         raise CalibrationError(
@@ -522,7 +520,8 @@ def load_calibration(path: str | Path | None = None) -> Calibration:
     calibration's name, see :data:`PACKAGED_CALIBRATIONS`).
 
     UTF-8 text, with or without a byte-order mark. Every problem is one :class:`CalibrationError`
-    line starting with the file name.
+    line starting with the file name. A packaged calibration's name (``default``, ``comfort``:
+    :data:`PACKAGED_CALIBRATIONS`) loads that file.
     """
     p = calibration_path(path)
     try:

@@ -153,11 +153,15 @@ LIMITS: dict[str, Limit] = {
     "frac.rho_hat_leakage_per_s": Limit(0.0, 10.0, "1/s", "sigma-modification; T leakage must fit Q-4.36"),
     "frac.sigma_integral_max_m": Limit(0.001, 31.0, "m", "clamp of the integral of |sigma|; Q6.26: < 32"),
     "frac.nominal_stiffness_n_per_m": Limit(0.0, 500_000.0, "N/m", "K0 per corner; Q20.12: < 524288"),
-    "frac.nominal_damping_n_s_per_m": Limit(0.0, 100_000.0, "N s/m", "C0 per corner; Q20.12: < 524288"),
-    "frac.nominal_damping_above_split_n_s_per_m": Limit(
-        0.0, 100_000.0, "N s/m", "C0_hi per corner, on the deflection rate above the split; Q20.12: < 524288"
+    "frac.nominal_damping_n_s_per_m": Limit(
+        0.0, 100_000.0, "N s/m", "C0 per corner (below the damping split); Q20.12: < 524288"
     ),
-    "frac.damping_split_hz": Limit(0.0, 100.0, "Hz", "damping split f_c (0 = none); beta_c = 1 - exp(-2 pi f_c T)"),
+    "frac.nominal_damping_above_split_n_s_per_m": Limit(
+        0.0, 100_000.0, "N s/m", "C0_hi per corner, above the damping split; Q20.12: < 524288"
+    ),
+    "frac.damping_split_hz": Limit(
+        0.0, 100.0, "Hz", "f_c of the damping split, 0 = none; below a tenth of a 1 kHz control rate"
+    ),
     "frac.nominal_mass_kg": Limit(1.0, 30_000.0, "kg", f"M0 per corner, > 0; {_Q16} kg"),
     "frac.constant_kd_n_s_per_m": Limit(1.0, 100_000.0, "N s/m", "K_D of the constant-gains mode; Q18.14"),
     "frac.constant_lambda_per_s": Limit(0.01, 100.0, "1/s", "lambda of the constant-gains mode; Q8.24: < 128"),

@@ -9,6 +9,7 @@
 * firmware/ports/cortex-m/suites/frac_target_vectors.{c,h}
                                                 closed-loop float runs of the default calibration
                                                 (frac.codegen.target_vectors: on-target law vectors)
+* tests/vectors/frac_paper_params.{c,h}         from comfort.toml (the paper's law, for tests/c/test_law.c)
 * docs/calibration.md (the plausibility table)  from frac.calibration.limits and the default calibration
                                                 (frac.codegen.calibration_doc)
 
@@ -31,6 +32,7 @@ from frac.codegen import (
     codec,
     codec_vectors,
     fam_tables,
+    paper_params,
     target_vectors,
 )
 
@@ -53,6 +55,7 @@ def all_outputs() -> dict[Path, str]:
     files.update(fam_tables.outputs(cal))
     files.update(calibration_header.outputs(cal))
     files.update(target_vectors.outputs(cal))
+    files.update(paper_params.outputs())
     files.update(calibration_doc.outputs())
     return files
 

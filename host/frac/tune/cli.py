@@ -285,7 +285,7 @@ def _run(args: argparse.Namespace, out_dir: Path, base: Any, base_text: str, bas
     problem = Problem(base, payloads, cases, constraints, args.grid_points)
     say(f"{len(problem.cars)} car(s) x {len(cases)} road(s); searching {', '.join(space.free) or 'nothing'} "
         f"(population {settings.popsize * max(1, len(space.free))}, at most {settings.maxiter} generations)")
-    result = _search_with_progress(problem, space, settings, args.quiet, search)
+    result = _search_with_progress(problem, space, settings, args.quiet, search, say)
     best = result.best
     say(f"search: {result.evaluations} evaluations, {result.generations} generations, {result.seconds:.0f} s; "
         f"{result.message}")
@@ -349,22 +349,24 @@ def _run(args: argparse.Namespace, out_dir: Path, base: Any, base_text: str, bas
     return 0 if written.feasible else 1
 
 
-def _search_with_progress(problem: Any, space: Any, settings: Any, quiet: bool, search: Any) -> Any:
-    from tqdm import tqdm
+def _search_with_progress(problem: Any, space: Any, settings: Any, quiet: bool, search: Any,
+                          say: Any) -> Any:  # fmt: skip
+    """The search with the project's progress bar (:mod:`frac.progress`) and a line every 5 generations."""
+    from frac.progress import progress_bar
 
-    bar = tqdm(total=settings.maxiter, unit="gen", desc="frac tune", disable=quiet, file=sys.stderr,
-               dynamic_ncols=True)  # fmt: skip
+    bar = None if quiet else progress_bar(f"search, {settings.maxiter} generations")
 
     def on_generation(gen: int, evaluations: int, best: Any) -> None:
-        bar.update(1)
-        if best is not None:
-            bar.set_postfix_str(f"{evaluations} evals, best {best.comfort:.3f}"
-                                f"{'' if best.feasible else ' (infeasible)'}")  # fmt: skip
+        if bar is not None:
+            bar(min(1.0, gen / settings.maxiter))
+        if best is not None and (gen % 5 == 0 or gen == settings.maxiter):
+            say(f"generation {gen}: {evaluations} evaluations, best comfort {best.comfort:.4f}"
+                f"{'' if best.feasible else ' (none feasible yet)'}")  # fmt: skip
 
-    try:
-        return search(problem, space, settings, on_generation)
-    finally:
-        bar.close()
+    result = search(problem, space, settings, on_generation)
+    if bar is not None:
+        bar(1.0)
+    return result
 
 
 def _fmt(per_road: Any) -> str:
