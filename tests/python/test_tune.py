@@ -18,6 +18,7 @@ fail in one line with nothing written.
 
 from __future__ import annotations
 
+import dataclasses
 import json
 import re
 import tomllib
@@ -196,7 +197,8 @@ def test_tune_command_writes_a_calibration_whose_figures_it_reports(tmp_path: Pa
     assert {k: v for k, v in base.items() if k != "frac"} == {k: v for k, v in new.items() if k != "frac"}
     changed = {k for k in new["frac"] if new["frac"][k] != base["frac"].get(k)} - {"schedule"}
     assert changed <= {"reference_time_constant_s", "nominal_stiffness_n_per_m", "nominal_damping_n_s_per_m",
-                       "nominal_damping_above_split_n_s_per_m", "damping_split_hz"}  # fmt: skip
+                       "nominal_damping_above_split_n_s_per_m", "damping_split_hz", "constant_lambda_per_s",
+                       "constant_kd_n_s_per_m"}  # fmt: skip
     assert {k for k in new["frac"]["schedule"] if new["frac"]["schedule"][k] != base["frac"]["schedule"][k]} <= {
         "SF2_lambda", "SF2_KD"}
     # the reported linear figures are those of the file as written
@@ -211,16 +213,24 @@ def test_tune_command_writes_a_calibration_whose_figures_it_reports(tmp_path: Pa
 
 
 def test_fixing_every_parameter_at_the_papers_values_reproduces_comfort_toml(tmp_path: Path) -> None:
+    """From default.toml every tuned key of comfort.toml; from comfort.toml itself its whole [frac] (the K_D sets,
+    not tuned, are the one other difference between the two files)."""
     comfort = load_calibration("comfort")
     p = point_of_calibration(comfort)
     fixes = [f"--fix={k}={v!r}" for k, v in p.as_dict().items()]
-    rc = _frac("tune", *fixes, "--road-class", "C", "--speed", "20", "--payload-kg", "0", "--grid-points", "101",
-              "--no-verify", "--no-plot", "--quiet", "--max-tyre-load", "off", "--max-travel", "off",
-              "--max-tyre-peak", "off", "--out", str(tmp_path))  # fmt: skip
-    assert rc in (0, 1)
-    tuned = load_calibration(tmp_path / "tuned.toml")
-    assert tuned.frac == comfort.frac
-    assert tuned.vehicle == comfort.vehicle
+    common = [*fixes, "--road-class", "C", "--speed", "20", "--payload-kg", "0", "--grid-points", "101", "--no-verify",
+              "--no-plot", "--quiet", "--max-tyre-load", "off", "--max-travel", "off", "--max-tyre-peak", "off"]
+    for base in ("default", "comfort"):
+        out = tmp_path / base
+        assert _frac("tune", *common, "--calibration", base, "--out", str(out)) in (0, 1)
+        tuned = load_calibration(out / "tuned.toml")
+        assert tuned.vehicle == comfort.vehicle
+        if base == "comfort":
+            assert tuned.frac == comfort.frac
+        else:
+            assert dataclasses.replace(tuned.frac, schedule=comfort.frac.schedule) == comfort.frac
+            assert dataclasses.replace(tuned.frac.schedule, kd_sets=comfort.frac.schedule.kd_sets) == \
+                comfort.frac.schedule
 
 
 @pytest.mark.parametrize("bad", [["--fix", "nope=1"], ["--bounds", "tau0=2:1"], ["--payload-kg", "x"],

@@ -54,6 +54,8 @@ def tuned_keys(point: LawPoint, base: Calibration) -> TunedKeys:
         ("frac", "nominal_damping_n_s_per_m"): c0_hi if point.split_hz == 0.0 else c0,
         ("frac", "nominal_damping_above_split_n_s_per_m"): c0_hi,
         ("frac", "damping_split_hz"): _round(point.split_hz),
+        ("frac", "constant_lambda_per_s"): _round(point.lam),  # constant-gains mode = the schedule's centre
+        ("frac", "constant_kd_n_s_per_m"): _round(point.kd),
         ("frac.schedule", "SF2_lambda"): _round(point.lam / lam_c),
         ("frac.schedule", "SF2_KD"): _round(point.kd / kd_c),
     })  # fmt: skip

@@ -6,8 +6,10 @@ Seven parameters (docs/tuning.md §1), each a plain number with a unit:
 name       meaning                                 default bounds calibration key(s)
 ========== ======================================= ============== ==========================================
 tau0       reference time constant τ0, s           0.1 … 2.0      frac.reference_time_constant_s
-lambda     λ at the schedule's centre, 1/s         0.5 … 40       frac.schedule.SF2_lambda = λ / λ_c
-kd         K_D at the schedule's centre, N s/m     10 … 5000      frac.schedule.SF2_KD = K_D / K_D,c
+lambda     λ at the schedule's centre, 1/s         0.5 … 40       frac.schedule.SF2_lambda = λ / λ_c,
+                                                                  frac.constant_lambda_per_s = λ
+kd         K_D at the schedule's centre, N s/m     10 … 5000      frac.schedule.SF2_KD = K_D / K_D,c,
+                                                                  frac.constant_kd_n_s_per_m = K_D
 k0_share   K0 / vehicle spring k_i                 0 … 1.2        frac.nominal_stiffness_n_per_m
 c0_share   C0 / vehicle damper c_i (body band)     0 … 1.3        frac.nominal_damping_n_s_per_m
 c0_hi      C0_hi / c_i (above the split)           0 … 1.5        frac.nominal_damping_above_split_n_s_per_m
