@@ -178,7 +178,7 @@ def _frac(*args: str) -> int:
 
 
 TINY = ("tune", "--maxiter", "1", "--popsize", "2", "--road-class", "C", "--speed", "20", "--payload-kg", "0,300",
-        "--grid-points", "101", "--no-frontier", "--quiet")  # fmt: skip
+        "--grid-points", "101", "--no-frontier", "--quiet", "--polish-iterations", "2")  # fmt: skip
 
 
 def test_tune_command_writes_a_calibration_whose_figures_it_reports(tmp_path: Path, calibration: Calibration) -> None:

@@ -70,7 +70,7 @@ MAX_VERIFY_SEEDS = 100
 def add_parser(subparsers: Any) -> argparse.ArgumentParser:
     """Add ``tune`` to the ``frac`` sub-commands."""
     from frac.tune.params import PARAMETERS
-    from frac.tune.search import DEFAULT_MAXITER, DEFAULT_POPSIZE, DEFAULT_SEED, DEFAULT_TOL
+    from frac.tune.search import DEFAULT_MAXITER, DEFAULT_POLISH_ITERATIONS, DEFAULT_POPSIZE, DEFAULT_SEED, DEFAULT_TOL
     from frac.tune.verify import DEFAULT_VERIFY_DURATION_S
 
     table = "; ".join(f"{p.name} [{p.unit}] {p.lower:g}..{p.upper:g}" for p in PARAMETERS.values())
@@ -108,7 +108,8 @@ def add_parser(subparsers: Any) -> argparse.ArgumentParser:
                    help="population = popsize x free parameters (default: %(default)s)")
     g.add_argument("--tol", type=float, default=DEFAULT_TOL,
                    help="DE relative convergence tolerance (default: %(default)g)")
-    g.add_argument("--polish", action="store_true", help="polish the winner with scipy's trust-constr (slow)")
+    g.add_argument("--polish-iterations", type=int, default=DEFAULT_POLISH_ITERATIONS, metavar="N",
+                   help="SLSQP iterations polishing the DE winner (0: none; default: %(default)s)")
     g = p.add_argument_group("time-domain check of the winner (frac simulate, the real fuzzy law)")
     g.add_argument("--verify-duration", type=float, default=DEFAULT_VERIFY_DURATION_S, metavar="S",
                    help="simulated seconds per road and seed (default: %(default)g)")
@@ -193,7 +194,9 @@ def _settings(args: argparse.Namespace) -> tuple[Any, ...]:
     if missing:
         raise TuneError(f"the base calibration's {missing[0]} is not one share of the vehicle's: --fix it or --free it")
     _check_reachable(base, base_text, space)
-    search = SearchSettings(args.seed, args.maxiter, args.popsize, args.tol, args.polish)
+    if not 0 <= args.polish_iterations <= 10_000:
+        raise TuneError("--polish-iterations must be 0..10000")
+    search = SearchSettings(args.seed, args.maxiter, args.popsize, args.tol, args.polish_iterations)
     return base, base_text, base_point, payloads, cases, constraints, space, search
 
 
@@ -225,7 +228,7 @@ def _estimate(args: argparse.Namespace, base: Any, n_free: int, n_cars: int, n_c
     from frac.simulate import ALL_SIGNALS, estimate_simulation
     from frac.tune.frontier_ref import budgets_around
 
-    evaluations = args.popsize * max(1, n_free) * (args.maxiter + 1) if n_free else 1
+    evaluations = (args.popsize * n_free * (args.maxiter + 1) + args.polish_iterations * (n_free + 8)) if n_free else 1
     search_s = evaluations * n_cars * (SECONDS_PER_CAR + n_cases * SECONDS_PER_CAR_ROAD)
     frontier_s = 0.0 if args.no_plot or args.no_frontier else (
         len(budgets_around(1.0, 1.0)) * n_cases * 2 * (SECONDS_PER_DESIGN + args.grid_points

@@ -8,9 +8,12 @@ whenever any candidate was. Seeded (``seed``), Latin-hypercube start, one worker
 updating: a run is reproducible on any machine. The base calibration's own values of the free
 parameters are deliberately not put into the start population: the result depends only on the
 vehicle, the fixed values, the bounds and the settings, so a calibration tuned from the default file
-is reproduced from that very file once it holds the result. No gradient polish by default (with
-constraints scipy would polish with trust-constr, hundreds of evaluations for a fraction of a
-percent).
+is reproduced from that very file once it holds the result. DE's own polish (trust-constr) is
+not used; instead the DE winner is polished by SLSQP (``polish_iterations``, finite-difference
+gradients, every parameter scaled to its bounds, the constraints held with a 1e-4 margin) and the
+polished point replaces it only if it is feasible and better. Measured on the default problem: DE
+stalls at comfort 0.939 from generation 16 of 30; the polish takes it to 0.88 in 60 iterations
+(~900 evaluations).
 
 Every evaluated candidate is kept (the Pareto plot shows them). Ctrl-C stops the search; the
 best candidate so far is returned with ``interrupted = True``.
@@ -37,6 +40,9 @@ DEFAULT_MAXITER = 30
 DEFAULT_POPSIZE = 10
 DEFAULT_SEED = 1
 DEFAULT_TOL = 1e-3
+DEFAULT_POLISH_ITERATIONS = 60
+#: margin the polish keeps from every constraint (usage <= 1 - margin), so its result is strictly feasible
+POLISH_MARGIN = 1e-4
 
 #: called after every generation with (generation, evaluations so far, best candidate so far)
 GenerationCallback = Callable[[int, int, Candidate | None], None]
@@ -48,12 +54,12 @@ class SearchSettings:
     maxiter: int = DEFAULT_MAXITER
     popsize: int = DEFAULT_POPSIZE
     tol: float = DEFAULT_TOL
-    polish: bool = False
+    polish_iterations: int = DEFAULT_POLISH_ITERATIONS
 
     def as_dict(self) -> dict[str, object]:
         return {"optimizer": "scipy.optimize.differential_evolution", "seed": self.seed, "maxiter": self.maxiter,
-                "popsize": self.popsize, "tol": self.tol, "polish": self.polish, "init": "latinhypercube",
-                "strategy": "best1bin", "workers": 1, "updating": "immediate"}  # fmt: skip
+                "popsize": self.popsize, "tol": self.tol, "polish_slsqp_iterations": self.polish_iterations,
+                "init": "latinhypercube", "strategy": "best1bin", "workers": 1, "updating": "immediate"}  # fmt: skip
 
 
 @dataclass
@@ -79,6 +85,33 @@ def better(a: Candidate, b: Candidate | None) -> bool:
     if a.feasible != b.feasible:
         return a.feasible
     return a.comfort < b.comfort if a.feasible else a.max_usage < b.max_usage
+
+
+def _polish(start: Candidate, space: SearchSpace, iterations: int, candidate: Callable[[FloatArray], Candidate]) -> str:
+    """SLSQP from ``start`` in coordinates scaled to the bounds; every point goes through ``candidate`` (kept)."""
+    lo = np.array([b[0] for b in space.bounds])
+    span = np.array([b[1] - b[0] for b in space.bounds])
+    values = start.point.as_dict()
+    u0 = np.clip((np.array([values[n] for n in space.free]) - lo) / span, 0.0, 1.0)
+
+    def at(u: FloatArray) -> Candidate:
+        return candidate(lo + np.clip(u, 0.0, 1.0) * span)
+
+    def objective(u: FloatArray) -> float:
+        c = at(u)
+        return c.comfort if c.stable and math.isfinite(c.comfort) else UNSTABLE_USAGE
+
+    def margin(u: FloatArray) -> FloatArray:
+        c = at(u)
+        return 1.0 - POLISH_MARGIN - np.append(c.usage, 0.0 if c.stable else UNSTABLE_USAGE)
+
+    before = start.comfort
+    res = optimize.minimize(objective, u0, method="SLSQP", bounds=[(0.0, 1.0)] * u0.size,
+                            constraints=[{"type": "ineq", "fun": margin}],
+                            options={"maxiter": iterations, "ftol": 1e-6, "eps": 1e-4})  # fmt: skip
+    after = at(np.asarray(res.x))
+    return f"SLSQP polish ({res.nit} iterations): comfort {before:.4f} -> {after.comfort:.4f}" + (
+        "" if after.feasible else " (infeasible, not taken)")
 
 
 def search(problem: Problem, space: SearchSpace, settings: SearchSettings,
@@ -129,12 +162,17 @@ def search(problem: Problem, space: SearchSpace, settings: SearchSettings,
             res = optimize.differential_evolution(
                 objective, list(space.bounds), args=(), strategy="best1bin", maxiter=settings.maxiter,
                 popsize=settings.popsize, tol=settings.tol, seed=settings.seed, callback=callback,
-                polish=settings.polish, init="latinhypercube", updating="immediate", workers=1,
+                polish=False, init="latinhypercube", updating="immediate", workers=1,
                 constraints=optimize.NonlinearConstraint(constraint, -np.inf, 1.0),
             )  # fmt: skip
             message = str(res.message)
         except KeyboardInterrupt:
             interrupted, message = True, "interrupted (Ctrl-C): best candidate so far"
+        if settings.polish_iterations and not interrupted and best[0] is not None:
+            try:
+                message += "; " + _polish(best[0], space, settings.polish_iterations, candidate)
+            except KeyboardInterrupt:
+                interrupted, message = True, message + "; polish interrupted (Ctrl-C): best candidate so far"
     final = best[0]
     assert final is not None
     return SearchResult(final, history, generation[0], interrupted, message, time.perf_counter() - started, log)
