@@ -286,8 +286,10 @@ def _run(args: argparse.Namespace, out_dir: Path, base: Any, base_text: str, bas
 
     write_doc()
     problem = Problem(base, payloads, cases, constraints, args.grid_points)
-    say(f"{len(problem.cars)} car(s) x {len(cases)} road(s); searching {', '.join(space.free) or 'nothing'} "
-        f"(population {settings.popsize * max(1, len(space.free))}, at most {settings.maxiter} generations)")
+    say(f"{len(problem.cars)} car(s) x {len(cases)} road(s); " + (
+        f"searching {', '.join(space.free)} (population {settings.popsize * len(space.free)}, at most "
+        f"{settings.maxiter} generations, then {settings.polish_iterations} SLSQP iterations)" if space.free
+        else "every parameter fixed: evaluating that law"))
     result = _search_with_progress(problem, space, settings, args.quiet, search, say)
     best = result.best
     say(f"search: {result.evaluations} evaluations, {result.generations} generations, {result.seconds:.0f} s; "
@@ -357,7 +359,7 @@ def _search_with_progress(problem: Any, space: Any, settings: Any, quiet: bool, 
     """The search with the project's progress bar (:mod:`frac.progress`) and a line every 5 generations."""
     from frac.progress import progress_bar
 
-    bar = None if quiet else progress_bar(f"search, {settings.maxiter} generations")
+    bar = None if quiet or not space.free else progress_bar(f"search, {settings.maxiter} generations")
 
     def on_generation(gen: int, evaluations: int, best: Any) -> None:
         if bar is not None:
