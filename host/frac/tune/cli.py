@@ -48,7 +48,7 @@ examples:
   frac tune --fix tau0=0.3 --fix lambda=7.5 --fix kd=1200 --fix k0_share=1 --fix c0_share=1 --fix c0_hi=1 \\
             --fix split_hz=0                           evaluates comfort.toml's law (the paper's)
 
-A default run took 21 min on two busy cores, 4-5 min of CPU (docs/tuning.md §7).
+A default run took 16 min on two busy cores, 5 min of CPU (docs/tuning.md §7).
 """
 
 _CONSTRAINT_OPTIONS = (

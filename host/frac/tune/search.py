@@ -12,8 +12,8 @@ is reproduced from that very file once it holds the result. DE's own polish (tru
 not used; instead the DE winner is polished by SLSQP (``polish_iterations``, finite-difference
 gradients, every parameter scaled to its bounds, the constraints held with a 1e-4 margin) and the
 polished point replaces it only if it is feasible and better. Measured on the default problem: DE
-stalls at comfort 0.939 from generation 16 of 30; the polish takes it to 0.88 in 60 iterations
-(~900 evaluations).
+stalls at comfort 0.939 from generation 16 of 30; the polish takes it to 0.881 in 19 iterations
+(161 evaluations).
 
 Every evaluated candidate is kept (the Pareto plot shows them). Ctrl-C stops the search; the
 best candidate so far is returned with ``interrupted = True``.
