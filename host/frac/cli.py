@@ -972,6 +972,7 @@ def build_parser() -> argparse.ArgumentParser:
     from frac.montecarlo.cli import add_parser as add_montecarlo_parser
     from frac.report.cli import add_parser as add_report_parser
     from frac.robustness import add_parser as add_robustness_parser
+    from frac.tune.cli import add_parser as add_tune_parser
     from frac.xcp.cli import add_parser as add_xcp_parser
 
     controllers_help = "; ".join(f"{k}: {v}" for k, v in CONTROLLER_HELP.items())
@@ -999,6 +1000,7 @@ def build_parser() -> argparse.ArgumentParser:
     add_frontier_parser(sub)
     add_montecarlo_parser(sub)
     add_report_parser(sub)
+    add_tune_parser(sub)
     add_robustness_parser(sub)
     add_xcp_parser(sub)
     from frac.replay_cli import add_parser as add_replay_parser

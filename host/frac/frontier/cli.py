@@ -126,7 +126,8 @@ def add_parser(subparsers: Any) -> argparse.ArgumentParser:
     return p
 
 
-def _cases(args: argparse.Namespace) -> list[Any]:
+def road_cases(args: argparse.Namespace) -> list[Any]:
+    """The road cases of ``--road-class`` and ``--speed`` (default: the standard two)."""
     from frac.calibration.limits import limit
     from frac.frontier.measure import STANDARD_CASES, RoadCase
     from frac.road import ISO8608_CLASS_GD_N0_M3
@@ -201,7 +202,7 @@ def run(args: argparse.Namespace) -> int:
     from frac.resources import plan
 
     controllers, travel_scales, tyre_scales = _check(args)
-    cases = _cases(args)
+    cases = road_cases(args)
     cals = _calibrations(args)
     seeds = tuple(range(args.seeds))
     limits = limits_of(args)
