@@ -27,7 +27,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from frac.calibration import Calibration, load_calibration
+from frac.calibration import DEFAULT_CALIBRATION_PATH, Calibration, load_calibration
 from frac.cli import main
 from frac.controllers.frac_law import FracController
 from frac.frontier.measure import RoadCase
@@ -231,6 +231,19 @@ def test_fixing_every_parameter_at_the_papers_values_reproduces_comfort_toml(tmp
             assert dataclasses.replace(tuned.frac, schedule=comfort.frac.schedule) == comfort.frac
             assert dataclasses.replace(tuned.frac.schedule, kd_sets=comfort.frac.schedule.kd_sets) == \
                 comfort.frac.schedule
+
+
+def test_fixing_every_parameter_at_the_defaults_values_reproduces_default_toml(tmp_path: Path) -> None:
+    """The documented command of docs/tuning.md writes default.toml again, byte for byte below its provenance header."""
+    fixes = ["tau0=0.63", "lambda=17.74", "kd=326.5", "k0_share=0", "c0_share=0.082", "c0_hi=0.787", "split_hz=24.25"]
+    out = tmp_path / "default"
+    args = [f"--fix={f}" for f in fixes]
+    assert _frac("tune", *args, "--payload-kg", "0", "--grid-points", "101", "--no-verify", "--no-plot", "--quiet",
+                 "--out", str(out)) in (0, 1)  # fmt: skip
+    tuned = (out / "tuned.toml").read_text(encoding="utf-8").splitlines(keepends=True)
+    assert tuned[0].startswith("# Tuned by `frac tune")
+    body = "".join(tuned[next(i for i, line in enumerate(tuned) if line.startswith("# FRAC calibration")):])
+    assert body == DEFAULT_CALIBRATION_PATH.read_text(encoding="utf-8")
 
 
 @pytest.mark.parametrize("bad", [["--fix", "nope=1"], ["--bounds", "tau0=2:1"], ["--payload-kg", "x"],
