@@ -36,7 +36,7 @@ def test_replay_of_a_hil_log_is_bit_exact(hil_run: Path, tmp_path: Path) -> None
 
 def test_replay_detects_a_calibration_change(hil_run: Path, tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
     text = DEFAULT_TOML.read_text()
-    changed = re.sub(r"^SF2_lambda = 0\.05 ", "SF2_lambda = 0.08 ", text, count=1, flags=re.M)
+    changed = re.sub(r"^SF2_lambda = [0-9.]+ ", "SF2_lambda = 0.08 ", text, count=1, flags=re.M)
     assert changed != text
     cal = tmp_path / "stiffer.toml"
     cal.write_text(changed)

@@ -52,7 +52,7 @@ def add_parser(subparsers: Any) -> argparse.ArgumentParser:
         formatter_class=argparse.RawDescriptionHelpFormatter,
     )
     p.add_argument("study", nargs="?", type=Path, default=None, metavar="STUDY.toml",
-                   help="study file (default: the built-in example, see --print-example)")  # fmt: skip
+                   help="study file; without one, the built-in example (see --print-example)")  # fmt: skip
     p.add_argument("--print-example", action="store_true", help="print an example study file and exit")
     g = p.add_argument_group("overrides of the study file")
     g.add_argument("--cars", type=int, metavar="N", help="cars per controller")

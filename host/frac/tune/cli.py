@@ -48,7 +48,7 @@ examples:
   frac tune --fix tau0=0.3 --fix lambda=7.5 --fix kd=1200 --fix k0_share=1 --fix c0_share=1 --fix c0_hi=1 \\
             --fix split_hz=0                           evaluates comfort.toml's law (the paper's)
 
-A default run took 16 min on two busy cores, 5 min of CPU (docs/tuning.md §7).
+The search with no options took 16 min on two busy cores, 5 min of CPU (docs/tuning.md §7).
 """
 
 _CONSTRAINT_OPTIONS = (
@@ -80,10 +80,10 @@ def add_parser(subparsers: Any) -> argparse.ArgumentParser:
     )  # fmt: skip
     g = p.add_argument_group("what is tuned")
     g.add_argument("--calibration", default=None, metavar="FILE",
-                   help="base calibration (a file, or a packaged name: default, comfort); its vehicle is the car and "
-                        "its values are those of the parameters not searched. Default: the packaged default")
+                   help="base calibration (a file, or a packaged name such as comfort); its vehicle is the car and "
+                        "its values are those of the parameters not searched. Default: the packaged calibration")
     g.add_argument("--free", default=None, metavar="LIST",
-                   help=f"parameters to search, comma-separated (default: all not --fix'ed). Parameters and default "
+                   help=f"parameters to search, comma-separated (default: all not --fix'ed). Parameters and their "
                         f"bounds: {table}")  # fmt: skip
     g.add_argument("--fix", action="append", default=[], metavar="NAME=VALUE",
                    help="hold a parameter at VALUE (or NAME=base: the base calibration's value); repeatable. "
