@@ -23,21 +23,25 @@ set(FRAC_CORE_SOURCES
     ${FRAC_SOURCE_ROOT}/firmware/generated/frac_calibration.c
     ${FRAC_SOURCE_ROOT}/firmware/src/frac_e2e.c
     ${FRAC_SOURCE_ROOT}/firmware/generated/frac_can.c
+    ${FRAC_SOURCE_ROOT}/firmware/src/frac_output.c
     ${FRAC_SOURCE_ROOT}/firmware/src/frac_app.c
     ${FRAC_SOURCE_ROOT}/firmware/src/frac_aes.c
     ${FRAC_SOURCE_ROOT}/firmware/src/frac_cmac.c
     ${FRAC_SOURCE_ROOT}/firmware/src/frac_secoc.c
 )
 
+# The public DEVELOPMENT key of the SecOC authenticator (docs/security.md): test and bench images only
+# (frac_sil, frac-ecu, the tests), never frac_core.
+set(FRAC_DEV_KEY_SOURCES ${FRAC_SOURCE_ROOT}/firmware/keys/frac_secoc_dev_key.c)
+
 # The host shared-library port of frac_sil (Python SIL/HIL binding). Portable C too, but no ECU
-# image needs it, so it stays out of the core (and out of the Cortex-M size budget).
+# image needs it, so it stays out of the core (and out of the Cortex-M size budget). The in-process
+# ECU authenticates TesterCmd with the development key, like frac-ecu on a bench.
 set(FRAC_SIL_SOURCES
     ${FRAC_SOURCE_ROOT}/firmware/ports/sil/frac_sil_law.c  # law batches + ABI export (host/frac/sil/law.py)
     ${FRAC_SOURCE_ROOT}/firmware/ports/sil/frac_sil_ecu.c  # the in-process ECU (host/frac/sil/ecu.py)
+    ${FRAC_DEV_KEY_SOURCES}
 )
-
-# The public DEVELOPMENT key of the SecOC authenticator (docs/security.md): test and bench images only.
-set(FRAC_DEV_KEY_SOURCES ${FRAC_SOURCE_ROOT}/firmware/keys/frac_secoc_dev_key.c)
 
 set(FRAC_CORE_INCLUDE_DIRS
     ${FRAC_SOURCE_ROOT}/firmware/include

@@ -82,6 +82,22 @@ static inline uint16_t unpack_left_shift_u16(
     return (uint16_t)((uint16_t)(value & mask) << shift);
 }
 
+static inline uint32_t unpack_left_shift_u32(
+    uint8_t value,
+    uint8_t shift,
+    uint8_t mask)
+{
+    return (uint32_t)((uint32_t)(value & mask) << shift);
+}
+
+static inline uint64_t unpack_left_shift_u64(
+    uint8_t value,
+    uint8_t shift,
+    uint8_t mask)
+{
+    return (uint64_t)((uint64_t)(value & mask) << shift);
+}
+
 static inline uint8_t unpack_right_shift_u8(
     uint8_t value,
     uint8_t shift,
@@ -96,6 +112,22 @@ static inline uint16_t unpack_right_shift_u16(
     uint8_t mask)
 {
     return (uint16_t)((uint16_t)(value & mask) >> shift);
+}
+
+static inline uint32_t unpack_right_shift_u32(
+    uint8_t value,
+    uint8_t shift,
+    uint8_t mask)
+{
+    return (uint32_t)((uint32_t)(value & mask) >> shift);
+}
+
+static inline uint64_t unpack_right_shift_u64(
+    uint8_t value,
+    uint8_t shift,
+    uint8_t mask)
+{
+    return (uint64_t)((uint64_t)(value & mask) >> shift);
 }
 
 int frac_can_actuator_cmd_pack(
@@ -460,7 +492,7 @@ int frac_can_tester_cmd_unpack(
     const uint8_t *src_p,
     size_t size)
 {
-    if (size < 8u) {
+    if (size < 16u) {
         return (-EINVAL);
     }
 
@@ -468,6 +500,14 @@ int frac_can_tester_cmd_unpack(
     dst_p->counter = unpack_right_shift_u8(src_p[1], 0u, 0x0fu);
     dst_p->mode_request = unpack_right_shift_u8(src_p[1], 4u, 0x30u);
     dst_p->reset_adaptation = unpack_right_shift_u8(src_p[1], 6u, 0x40u);
+    dst_p->freshness = unpack_right_shift_u32(src_p[8], 0u, 0xffu);
+    dst_p->freshness |= unpack_left_shift_u32(src_p[9], 8u, 0xffu);
+    dst_p->freshness |= unpack_left_shift_u32(src_p[10], 16u, 0xffu);
+    dst_p->mac = unpack_right_shift_u64(src_p[11], 0u, 0xffu);
+    dst_p->mac |= unpack_left_shift_u64(src_p[12], 8u, 0xffu);
+    dst_p->mac |= unpack_left_shift_u64(src_p[13], 16u, 0xffu);
+    dst_p->mac |= unpack_left_shift_u64(src_p[14], 24u, 0xffu);
+    dst_p->mac |= unpack_left_shift_u64(src_p[15], 32u, 0xffu);
 
     return (0);
 }
@@ -503,20 +543,32 @@ bool frac_can_tester_cmd_reset_adaptation_is_in_range(uint8_t value)
     return (value <= 1u);
 }
 
+bool frac_can_tester_cmd_freshness_is_in_range(uint32_t value)
+{
+    return (value <= 16777215u);
+}
+
+bool frac_can_tester_cmd_mac_is_in_range(uint64_t value)
+{
+    return (value <= 1099511627775ull);
+}
+
 int frac_can_ecu_status_pack(
     uint8_t *dst_p,
     const struct frac_can_ecu_status_t *src_p,
     size_t size)
 {
-    if (size < 8u) {
+    if (size < 16u) {
         return (-EINVAL);
     }
 
-    memset(&dst_p[0], 0, 8);
+    memset(&dst_p[0], 0, 16);
 
     dst_p[0] |= pack_left_shift_u8(src_p->crc, 0u, 0xffu);
     dst_p[1] |= pack_left_shift_u8(src_p->counter, 0u, 0x0fu);
     dst_p[1] |= pack_left_shift_u8(src_p->mode, 4u, 0x30u);
+    dst_p[1] |= pack_left_shift_u8(src_p->masquerade, 6u, 0x40u);
+    dst_p[1] |= pack_left_shift_u8(src_p->development_key, 7u, 0x80u);
     dst_p[2] |= pack_left_shift_u8(src_p->corner_fault_fl, 0u, 0x01u);
     dst_p[2] |= pack_left_shift_u8(src_p->corner_fault_fr, 1u, 0x02u);
     dst_p[2] |= pack_left_shift_u8(src_p->corner_fault_rl, 2u, 0x04u);
@@ -529,8 +581,28 @@ int frac_can_ecu_status_pack(
     dst_p[4] |= pack_right_shift_u32(src_p->cycle_counter, 8u, 0xffu);
     dst_p[5] |= pack_right_shift_u32(src_p->cycle_counter, 16u, 0xffu);
     dst_p[6] |= pack_right_shift_u32(src_p->cycle_counter, 24u, 0xffu);
+    dst_p[7] |= pack_left_shift_u8(src_p->mode_reason, 0u, 0x03u);
+    dst_p[7] |= pack_left_shift_u8(src_p->adaptation_reset, 2u, 0x04u);
+    dst_p[7] |= pack_left_shift_u8(src_p->tester_verdict, 4u, 0xf0u);
+    dst_p[8] |= pack_left_shift_u8(src_p->e2e_status_fl, 0u, 0x07u);
+    dst_p[8] |= pack_left_shift_u8(src_p->degrade_fl, 3u, 0x78u);
+    dst_p[8] |= pack_left_shift_u8(src_p->ramp_fl, 7u, 0x80u);
+    dst_p[9] |= pack_left_shift_u8(src_p->e2e_status_fr, 0u, 0x07u);
+    dst_p[9] |= pack_left_shift_u8(src_p->degrade_fr, 3u, 0x78u);
+    dst_p[9] |= pack_left_shift_u8(src_p->ramp_fr, 7u, 0x80u);
+    dst_p[10] |= pack_left_shift_u8(src_p->e2e_status_rl, 0u, 0x07u);
+    dst_p[10] |= pack_left_shift_u8(src_p->degrade_rl, 3u, 0x78u);
+    dst_p[10] |= pack_left_shift_u8(src_p->ramp_rl, 7u, 0x80u);
+    dst_p[11] |= pack_left_shift_u8(src_p->e2e_status_rr, 0u, 0x07u);
+    dst_p[11] |= pack_left_shift_u8(src_p->degrade_rr, 3u, 0x78u);
+    dst_p[11] |= pack_left_shift_u8(src_p->ramp_rr, 7u, 0x80u);
+    dst_p[12] |= pack_left_shift_u32(src_p->freshness_latest, 0u, 0xffu);
+    dst_p[13] |= pack_right_shift_u32(src_p->freshness_latest, 8u, 0xffu);
+    dst_p[14] |= pack_right_shift_u32(src_p->freshness_latest, 16u, 0xffu);
+    dst_p[15] |= pack_left_shift_u8(src_p->tester_lockout, 0u, 0x01u);
+    dst_p[15] |= pack_left_shift_u8(src_p->key_missing, 1u, 0x02u);
 
-    return (8);
+    return (16);
 }
 
 int frac_can_ecu_status_init(struct frac_can_ecu_status_t *msg_p)
@@ -557,6 +629,16 @@ bool frac_can_ecu_status_counter_is_in_range(uint8_t value)
 bool frac_can_ecu_status_mode_is_in_range(uint8_t value)
 {
     return (value <= 2u);
+}
+
+bool frac_can_ecu_status_masquerade_is_in_range(uint8_t value)
+{
+    return (value <= 1u);
+}
+
+bool frac_can_ecu_status_development_key_is_in_range(uint8_t value)
+{
+    return (value <= 1u);
 }
 
 bool frac_can_ecu_status_corner_fault_fl_is_in_range(uint8_t value)
@@ -604,6 +686,96 @@ bool frac_can_ecu_status_cycle_counter_is_in_range(uint32_t value)
     (void)value;
 
     return (true);
+}
+
+bool frac_can_ecu_status_mode_reason_is_in_range(uint8_t value)
+{
+    return (value <= 1u);
+}
+
+bool frac_can_ecu_status_adaptation_reset_is_in_range(uint8_t value)
+{
+    return (value <= 1u);
+}
+
+bool frac_can_ecu_status_tester_verdict_is_in_range(uint8_t value)
+{
+    return (value <= 12u);
+}
+
+bool frac_can_ecu_status_e2e_status_fl_is_in_range(uint8_t value)
+{
+    return (value <= 5u);
+}
+
+bool frac_can_ecu_status_degrade_fl_is_in_range(uint8_t value)
+{
+    return (value <= 8u);
+}
+
+bool frac_can_ecu_status_ramp_fl_is_in_range(uint8_t value)
+{
+    return (value <= 1u);
+}
+
+bool frac_can_ecu_status_e2e_status_fr_is_in_range(uint8_t value)
+{
+    return (value <= 5u);
+}
+
+bool frac_can_ecu_status_degrade_fr_is_in_range(uint8_t value)
+{
+    return (value <= 8u);
+}
+
+bool frac_can_ecu_status_ramp_fr_is_in_range(uint8_t value)
+{
+    return (value <= 1u);
+}
+
+bool frac_can_ecu_status_e2e_status_rl_is_in_range(uint8_t value)
+{
+    return (value <= 5u);
+}
+
+bool frac_can_ecu_status_degrade_rl_is_in_range(uint8_t value)
+{
+    return (value <= 8u);
+}
+
+bool frac_can_ecu_status_ramp_rl_is_in_range(uint8_t value)
+{
+    return (value <= 1u);
+}
+
+bool frac_can_ecu_status_e2e_status_rr_is_in_range(uint8_t value)
+{
+    return (value <= 5u);
+}
+
+bool frac_can_ecu_status_degrade_rr_is_in_range(uint8_t value)
+{
+    return (value <= 8u);
+}
+
+bool frac_can_ecu_status_ramp_rr_is_in_range(uint8_t value)
+{
+    return (value <= 1u);
+}
+
+bool frac_can_ecu_status_freshness_latest_is_in_range(uint32_t value)
+{
+    return (value <= 16777215u);
+}
+
+bool frac_can_ecu_status_tester_lockout_is_in_range(uint8_t value)
+{
+    return (value <= 1u);
+}
+
+bool frac_can_ecu_status_key_missing_is_in_range(uint8_t value)
+{
+    return (value <= 1u);
 }
 
 int frac_can_ecu_rho_hat_pack(
@@ -740,5 +912,52 @@ bool frac_can_ecu_rho_hat_d_rho_hat_drl_is_in_range(uint16_t value)
 bool frac_can_ecu_rho_hat_d_rho_hat_drr_is_in_range(uint16_t value)
 {
     return (value <= 8000u);
+}
+
+int frac_can_test_clock_unpack(
+    struct frac_can_test_clock_t *dst_p,
+    const uint8_t *src_p,
+    size_t size)
+{
+    if (size < 8u) {
+        return (-EINVAL);
+    }
+
+    dst_p->crc = unpack_right_shift_u8(src_p[0], 0u, 0xffu);
+    dst_p->counter = unpack_right_shift_u8(src_p[1], 0u, 0x0fu);
+    dst_p->time_us = unpack_right_shift_u32(src_p[4], 0u, 0xffu);
+    dst_p->time_us |= unpack_left_shift_u32(src_p[5], 8u, 0xffu);
+    dst_p->time_us |= unpack_left_shift_u32(src_p[6], 16u, 0xffu);
+    dst_p->time_us |= unpack_left_shift_u32(src_p[7], 24u, 0xffu);
+
+    return (0);
+}
+
+int frac_can_test_clock_init(struct frac_can_test_clock_t *msg_p)
+{
+    if (msg_p == NULL) return -1;
+
+    memset(msg_p, 0, sizeof(struct frac_can_test_clock_t));
+
+    return 0;
+}
+
+bool frac_can_test_clock_crc_is_in_range(uint8_t value)
+{
+    (void)value;
+
+    return (true);
+}
+
+bool frac_can_test_clock_counter_is_in_range(uint8_t value)
+{
+    return (value <= 15u);
+}
+
+bool frac_can_test_clock_time_us_is_in_range(uint32_t value)
+{
+    (void)value;
+
+    return (true);
 }
 

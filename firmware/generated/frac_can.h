@@ -55,6 +55,7 @@ extern "C" {
 #define FRAC_CAN_ECU_STATUS_FRAME_ID (0x300u)
 #define FRAC_CAN_ECU_RHO_HAT_FRAME_ID (0x301u)
 #define FRAC_CAN_ECU_RHO_HAT_D_FRAME_ID (0x302u)
+#define FRAC_CAN_TEST_CLOCK_FRAME_ID (0x7f0u)
 
 /* Frame lengths in bytes. */
 #define FRAC_CAN_ACTUATOR_CMD_LENGTH (8u)
@@ -62,10 +63,11 @@ extern "C" {
 #define FRAC_CAN_SENSOR_FR_LENGTH (8u)
 #define FRAC_CAN_SENSOR_RL_LENGTH (8u)
 #define FRAC_CAN_SENSOR_RR_LENGTH (8u)
-#define FRAC_CAN_TESTER_CMD_LENGTH (8u)
-#define FRAC_CAN_ECU_STATUS_LENGTH (8u)
+#define FRAC_CAN_TESTER_CMD_LENGTH (16u)
+#define FRAC_CAN_ECU_STATUS_LENGTH (16u)
 #define FRAC_CAN_ECU_RHO_HAT_LENGTH (8u)
 #define FRAC_CAN_ECU_RHO_HAT_D_LENGTH (8u)
+#define FRAC_CAN_TEST_CLOCK_LENGTH (8u)
 
 /* Extended or standard frame types. */
 #define FRAC_CAN_ACTUATOR_CMD_IS_EXTENDED (0)
@@ -77,6 +79,7 @@ extern "C" {
 #define FRAC_CAN_ECU_STATUS_IS_EXTENDED (0)
 #define FRAC_CAN_ECU_RHO_HAT_IS_EXTENDED (0)
 #define FRAC_CAN_ECU_RHO_HAT_D_IS_EXTENDED (0)
+#define FRAC_CAN_TEST_CLOCK_IS_EXTENDED (0)
 
 /* Frame cycle times in milliseconds. */
 #define FRAC_CAN_ACTUATOR_CMD_CYCLE_TIME_MS (1u)
@@ -87,6 +90,7 @@ extern "C" {
 #define FRAC_CAN_ECU_STATUS_CYCLE_TIME_MS (10u)
 #define FRAC_CAN_ECU_RHO_HAT_CYCLE_TIME_MS (10u)
 #define FRAC_CAN_ECU_RHO_HAT_D_CYCLE_TIME_MS (10u)
+#define FRAC_CAN_TEST_CLOCK_CYCLE_TIME_MS (1u)
 
 /* Signal choices. */
 #define FRAC_CAN_SENSOR_FL_SENSOR_FAULT_OK_CHOICE (0u)
@@ -113,6 +117,91 @@ extern "C" {
 #define FRAC_CAN_ECU_STATUS_MODE_FRAC_CONSTANT_GAINS_CHOICE (1u)
 #define FRAC_CAN_ECU_STATUS_MODE_FRAC_FUZZY_CHOICE (2u)
 
+#define FRAC_CAN_ECU_STATUS_MODE_REASON_POWER_ON_CHOICE (0u)
+#define FRAC_CAN_ECU_STATUS_MODE_REASON_TESTER_CMD_CHOICE (1u)
+
+#define FRAC_CAN_ECU_STATUS_TESTER_VERDICT_NONE_CHOICE (0u)
+#define FRAC_CAN_ECU_STATUS_TESTER_VERDICT_ACCEPTED_CHOICE (1u)
+#define FRAC_CAN_ECU_STATUS_TESTER_VERDICT_BAD_FRAME_CHOICE (2u)
+#define FRAC_CAN_ECU_STATUS_TESTER_VERDICT_TOO_FAST_CHOICE (3u)
+#define FRAC_CAN_ECU_STATUS_TESTER_VERDICT_RESERVED_BITS_CHOICE (4u)
+#define FRAC_CAN_ECU_STATUS_TESTER_VERDICT_BAD_CRC_CHOICE (5u)
+#define FRAC_CAN_ECU_STATUS_TESTER_VERDICT_LOCKED_OUT_CHOICE (6u)
+#define FRAC_CAN_ECU_STATUS_TESTER_VERDICT_NO_KEY_CHOICE (7u)
+#define FRAC_CAN_ECU_STATUS_TESTER_VERDICT_BAD_MAC_CHOICE (8u)
+#define FRAC_CAN_ECU_STATUS_TESTER_VERDICT_REPLAY_CHOICE (9u)
+#define FRAC_CAN_ECU_STATUS_TESTER_VERDICT_STALE_CHOICE (10u)
+#define FRAC_CAN_ECU_STATUS_TESTER_VERDICT_OUT_OF_WINDOW_CHOICE (11u)
+#define FRAC_CAN_ECU_STATUS_TESTER_VERDICT_PERSIST_FAILED_CHOICE (12u)
+
+#define FRAC_CAN_ECU_STATUS_E2E_STATUS_FL_VALID_CHOICE (0u)
+#define FRAC_CAN_ECU_STATUS_E2E_STATUS_FL_NO_NEW_DATA_CHOICE (1u)
+#define FRAC_CAN_ECU_STATUS_E2E_STATUS_FL_REPEATED_CHOICE (2u)
+#define FRAC_CAN_ECU_STATUS_E2E_STATUS_FL_WRONG_SEQUENCE_CHOICE (3u)
+#define FRAC_CAN_ECU_STATUS_E2E_STATUS_FL_ERROR_CHOICE (4u)
+#define FRAC_CAN_ECU_STATUS_E2E_STATUS_FL_NOT_AVAILABLE_CHOICE (5u)
+
+#define FRAC_CAN_ECU_STATUS_DEGRADE_FL_NONE_CHOICE (0u)
+#define FRAC_CAN_ECU_STATUS_DEGRADE_FL_TIMEOUT_CHOICE (1u)
+#define FRAC_CAN_ECU_STATUS_DEGRADE_FL_SENSOR_FAULT_CHOICE (2u)
+#define FRAC_CAN_ECU_STATUS_DEGRADE_FL_OUT_OF_RANGE_CHOICE (3u)
+#define FRAC_CAN_ECU_STATUS_DEGRADE_FL_BAD_FRAMES_CHOICE (4u)
+#define FRAC_CAN_ECU_STATUS_DEGRADE_FL_TOO_FAST_CHOICE (5u)
+#define FRAC_CAN_ECU_STATUS_DEGRADE_FL_IMPLAUSIBLE_CHOICE (6u)
+#define FRAC_CAN_ECU_STATUS_DEGRADE_FL_STUCK_CHOICE (7u)
+#define FRAC_CAN_ECU_STATUS_DEGRADE_FL_NOT_STARTED_CHOICE (8u)
+
+#define FRAC_CAN_ECU_STATUS_E2E_STATUS_FR_VALID_CHOICE (0u)
+#define FRAC_CAN_ECU_STATUS_E2E_STATUS_FR_NO_NEW_DATA_CHOICE (1u)
+#define FRAC_CAN_ECU_STATUS_E2E_STATUS_FR_REPEATED_CHOICE (2u)
+#define FRAC_CAN_ECU_STATUS_E2E_STATUS_FR_WRONG_SEQUENCE_CHOICE (3u)
+#define FRAC_CAN_ECU_STATUS_E2E_STATUS_FR_ERROR_CHOICE (4u)
+#define FRAC_CAN_ECU_STATUS_E2E_STATUS_FR_NOT_AVAILABLE_CHOICE (5u)
+
+#define FRAC_CAN_ECU_STATUS_DEGRADE_FR_NONE_CHOICE (0u)
+#define FRAC_CAN_ECU_STATUS_DEGRADE_FR_TIMEOUT_CHOICE (1u)
+#define FRAC_CAN_ECU_STATUS_DEGRADE_FR_SENSOR_FAULT_CHOICE (2u)
+#define FRAC_CAN_ECU_STATUS_DEGRADE_FR_OUT_OF_RANGE_CHOICE (3u)
+#define FRAC_CAN_ECU_STATUS_DEGRADE_FR_BAD_FRAMES_CHOICE (4u)
+#define FRAC_CAN_ECU_STATUS_DEGRADE_FR_TOO_FAST_CHOICE (5u)
+#define FRAC_CAN_ECU_STATUS_DEGRADE_FR_IMPLAUSIBLE_CHOICE (6u)
+#define FRAC_CAN_ECU_STATUS_DEGRADE_FR_STUCK_CHOICE (7u)
+#define FRAC_CAN_ECU_STATUS_DEGRADE_FR_NOT_STARTED_CHOICE (8u)
+
+#define FRAC_CAN_ECU_STATUS_E2E_STATUS_RL_VALID_CHOICE (0u)
+#define FRAC_CAN_ECU_STATUS_E2E_STATUS_RL_NO_NEW_DATA_CHOICE (1u)
+#define FRAC_CAN_ECU_STATUS_E2E_STATUS_RL_REPEATED_CHOICE (2u)
+#define FRAC_CAN_ECU_STATUS_E2E_STATUS_RL_WRONG_SEQUENCE_CHOICE (3u)
+#define FRAC_CAN_ECU_STATUS_E2E_STATUS_RL_ERROR_CHOICE (4u)
+#define FRAC_CAN_ECU_STATUS_E2E_STATUS_RL_NOT_AVAILABLE_CHOICE (5u)
+
+#define FRAC_CAN_ECU_STATUS_DEGRADE_RL_NONE_CHOICE (0u)
+#define FRAC_CAN_ECU_STATUS_DEGRADE_RL_TIMEOUT_CHOICE (1u)
+#define FRAC_CAN_ECU_STATUS_DEGRADE_RL_SENSOR_FAULT_CHOICE (2u)
+#define FRAC_CAN_ECU_STATUS_DEGRADE_RL_OUT_OF_RANGE_CHOICE (3u)
+#define FRAC_CAN_ECU_STATUS_DEGRADE_RL_BAD_FRAMES_CHOICE (4u)
+#define FRAC_CAN_ECU_STATUS_DEGRADE_RL_TOO_FAST_CHOICE (5u)
+#define FRAC_CAN_ECU_STATUS_DEGRADE_RL_IMPLAUSIBLE_CHOICE (6u)
+#define FRAC_CAN_ECU_STATUS_DEGRADE_RL_STUCK_CHOICE (7u)
+#define FRAC_CAN_ECU_STATUS_DEGRADE_RL_NOT_STARTED_CHOICE (8u)
+
+#define FRAC_CAN_ECU_STATUS_E2E_STATUS_RR_VALID_CHOICE (0u)
+#define FRAC_CAN_ECU_STATUS_E2E_STATUS_RR_NO_NEW_DATA_CHOICE (1u)
+#define FRAC_CAN_ECU_STATUS_E2E_STATUS_RR_REPEATED_CHOICE (2u)
+#define FRAC_CAN_ECU_STATUS_E2E_STATUS_RR_WRONG_SEQUENCE_CHOICE (3u)
+#define FRAC_CAN_ECU_STATUS_E2E_STATUS_RR_ERROR_CHOICE (4u)
+#define FRAC_CAN_ECU_STATUS_E2E_STATUS_RR_NOT_AVAILABLE_CHOICE (5u)
+
+#define FRAC_CAN_ECU_STATUS_DEGRADE_RR_NONE_CHOICE (0u)
+#define FRAC_CAN_ECU_STATUS_DEGRADE_RR_TIMEOUT_CHOICE (1u)
+#define FRAC_CAN_ECU_STATUS_DEGRADE_RR_SENSOR_FAULT_CHOICE (2u)
+#define FRAC_CAN_ECU_STATUS_DEGRADE_RR_OUT_OF_RANGE_CHOICE (3u)
+#define FRAC_CAN_ECU_STATUS_DEGRADE_RR_BAD_FRAMES_CHOICE (4u)
+#define FRAC_CAN_ECU_STATUS_DEGRADE_RR_TOO_FAST_CHOICE (5u)
+#define FRAC_CAN_ECU_STATUS_DEGRADE_RR_IMPLAUSIBLE_CHOICE (6u)
+#define FRAC_CAN_ECU_STATUS_DEGRADE_RR_STUCK_CHOICE (7u)
+#define FRAC_CAN_ECU_STATUS_DEGRADE_RR_NOT_STARTED_CHOICE (8u)
+
 /* Frame Names. */
 #define FRAC_CAN_ACTUATOR_CMD_NAME "ActuatorCmd"
 #define FRAC_CAN_SENSOR_FL_NAME "SensorFL"
@@ -123,6 +212,7 @@ extern "C" {
 #define FRAC_CAN_ECU_STATUS_NAME "EcuStatus"
 #define FRAC_CAN_ECU_RHO_HAT_NAME "EcuRhoHat"
 #define FRAC_CAN_ECU_RHO_HAT_D_NAME "EcuRhoHatD"
+#define FRAC_CAN_TEST_CLOCK_NAME "TestClock"
 
 /* Signal Names. */
 #define FRAC_CAN_ACTUATOR_CMD_CRC_NAME "Crc"
@@ -159,9 +249,13 @@ extern "C" {
 #define FRAC_CAN_TESTER_CMD_COUNTER_NAME "Counter"
 #define FRAC_CAN_TESTER_CMD_MODE_REQUEST_NAME "ModeRequest"
 #define FRAC_CAN_TESTER_CMD_RESET_ADAPTATION_NAME "ResetAdaptation"
+#define FRAC_CAN_TESTER_CMD_FRESHNESS_NAME "Freshness"
+#define FRAC_CAN_TESTER_CMD_MAC_NAME "Mac"
 #define FRAC_CAN_ECU_STATUS_CRC_NAME "Crc"
 #define FRAC_CAN_ECU_STATUS_COUNTER_NAME "Counter"
 #define FRAC_CAN_ECU_STATUS_MODE_NAME "Mode"
+#define FRAC_CAN_ECU_STATUS_MASQUERADE_NAME "Masquerade"
+#define FRAC_CAN_ECU_STATUS_DEVELOPMENT_KEY_NAME "DevelopmentKey"
 #define FRAC_CAN_ECU_STATUS_CORNER_FAULT_FL_NAME "CornerFaultFL"
 #define FRAC_CAN_ECU_STATUS_CORNER_FAULT_FR_NAME "CornerFaultFR"
 #define FRAC_CAN_ECU_STATUS_CORNER_FAULT_RL_NAME "CornerFaultRL"
@@ -171,6 +265,24 @@ extern "C" {
 #define FRAC_CAN_ECU_STATUS_FORCE_SAT_RL_NAME "ForceSatRL"
 #define FRAC_CAN_ECU_STATUS_FORCE_SAT_RR_NAME "ForceSatRR"
 #define FRAC_CAN_ECU_STATUS_CYCLE_COUNTER_NAME "CycleCounter"
+#define FRAC_CAN_ECU_STATUS_MODE_REASON_NAME "ModeReason"
+#define FRAC_CAN_ECU_STATUS_ADAPTATION_RESET_NAME "AdaptationReset"
+#define FRAC_CAN_ECU_STATUS_TESTER_VERDICT_NAME "TesterVerdict"
+#define FRAC_CAN_ECU_STATUS_E2E_STATUS_FL_NAME "E2eStatusFL"
+#define FRAC_CAN_ECU_STATUS_DEGRADE_FL_NAME "DegradeFL"
+#define FRAC_CAN_ECU_STATUS_RAMP_FL_NAME "RampFL"
+#define FRAC_CAN_ECU_STATUS_E2E_STATUS_FR_NAME "E2eStatusFR"
+#define FRAC_CAN_ECU_STATUS_DEGRADE_FR_NAME "DegradeFR"
+#define FRAC_CAN_ECU_STATUS_RAMP_FR_NAME "RampFR"
+#define FRAC_CAN_ECU_STATUS_E2E_STATUS_RL_NAME "E2eStatusRL"
+#define FRAC_CAN_ECU_STATUS_DEGRADE_RL_NAME "DegradeRL"
+#define FRAC_CAN_ECU_STATUS_RAMP_RL_NAME "RampRL"
+#define FRAC_CAN_ECU_STATUS_E2E_STATUS_RR_NAME "E2eStatusRR"
+#define FRAC_CAN_ECU_STATUS_DEGRADE_RR_NAME "DegradeRR"
+#define FRAC_CAN_ECU_STATUS_RAMP_RR_NAME "RampRR"
+#define FRAC_CAN_ECU_STATUS_FRESHNESS_LATEST_NAME "FreshnessLatest"
+#define FRAC_CAN_ECU_STATUS_TESTER_LOCKOUT_NAME "TesterLockout"
+#define FRAC_CAN_ECU_STATUS_KEY_MISSING_NAME "KeyMissing"
 #define FRAC_CAN_ECU_RHO_HAT_CRC_NAME "Crc"
 #define FRAC_CAN_ECU_RHO_HAT_COUNTER_NAME "Counter"
 #define FRAC_CAN_ECU_RHO_HAT_RHO_HAT_FL_NAME "RhoHatFL"
@@ -183,6 +295,9 @@ extern "C" {
 #define FRAC_CAN_ECU_RHO_HAT_D_RHO_HAT_DFR_NAME "RhoHatDFR"
 #define FRAC_CAN_ECU_RHO_HAT_D_RHO_HAT_DRL_NAME "RhoHatDRL"
 #define FRAC_CAN_ECU_RHO_HAT_D_RHO_HAT_DRR_NAME "RhoHatDRR"
+#define FRAC_CAN_TEST_CLOCK_CRC_NAME "Crc"
+#define FRAC_CAN_TEST_CLOCK_COUNTER_NAME "Counter"
+#define FRAC_CAN_TEST_CLOCK_TIME_US_NAME "TimeUs"
 
 /**
  * Signals in message ActuatorCmd.
@@ -502,13 +617,13 @@ struct frac_can_sensor_rr_t {
 /**
  * Signals in message TesterCmd.
  *
- * Tester command, sent on demand (at most every 10 ms). The ECU acts on a frame with a valid CRC whose counter differs from the last accepted TesterCmd.
+ * Tester command, sent on demand (at most every 10 ms), authenticated in the style of AUTOSAR SecOC (docs/security.md): bytes 0..7 the command, bytes 8..10 the truncated freshness value, bytes 11..15 the first 40 bits of AES-128-CMAC(data ID 0x00000200 || bytes 1..7 || 64-bit freshness, big endian). The ECU acts only on an authentic frame whose freshness is newer than the last accepted one; frames closer than 6 ms to the previous TesterCmd are rejected unverified.
  *
  * All signal values are as on the CAN bus.
  */
 struct frac_can_tester_cmd_t {
     /**
-     * CRC-8 CRC8H2F over [0x00, 0x02, bytes 1..7] (data ID = CAN ID 0x200).
+     * CRC-8 CRC8H2F over [0x00, 0x02, bytes 1..15] (data ID = CAN ID 0x200): computed after the MAC, so it covers the freshness and MAC too.
      *
      * Range: 0..255 (0..255 -)
      * Scale: 1
@@ -517,7 +632,7 @@ struct frac_can_tester_cmd_t {
     uint8_t crc;
 
     /**
-     * Counter 0..15, +1 per new command, wraps 15 -> 0; a repeated counter is ignored.
+     * Counter 0..15, +1 per new command, wraps 15 -> 0; informative (the freshness value decides what is new).
      *
      * Range: 0..15 (0..15 -)
      * Scale: 1
@@ -535,25 +650,43 @@ struct frac_can_tester_cmd_t {
     uint8_t mode_request;
 
     /**
-     * 1 = reset the adaptation of all corners (rho_hat = rho_hat(0), integral of |sigma| = 0); filters are kept.
+     * 1 = reset the adaptation of all corners (rho_hat = rho_hat(0), integral of |sigma| = 0); filters are kept; the forces ramp to the new law output.
      *
      * Range: 0..1 (0..1 -)
      * Scale: 1
      * Offset: 0
      */
     uint8_t reset_adaptation;
+
+    /**
+     * The 24 low bits of the 64-bit freshness counter of this frame (+1 per frame, never reused); the ECU rebuilds the full value as the one nearest to its last accepted value.
+     *
+     * Range: 0..16777215 (0..16777215 -)
+     * Scale: 1
+     * Offset: 0
+     */
+    uint32_t freshness;
+
+    /**
+     * The first 40 bits of the AES-128-CMAC, MAC byte 0 in frame byte 11 (this little-endian integer = MAC bytes 0..4 read as little endian).
+     *
+     * Range: 0..1099511627775 (0..1099511627775 -)
+     * Scale: 1
+     * Offset: 0
+     */
+    uint64_t mac;
 };
 
 /**
  * Signals in message EcuStatus.
  *
- * ECU status, every 10 ms.
+ * ECU status, every 10 ms: mode and why, per-corner control, E2E and degradation state, masquerade and tester-command verdicts. Held fields cover every control step since the previous EcuStatus.
  *
  * All signal values are as on the CAN bus.
  */
 struct frac_can_ecu_status_t {
     /**
-     * CRC-8 CRC8H2F over [0x00, 0x03, bytes 1..7] (data ID = CAN ID 0x300).
+     * CRC-8 CRC8H2F over [0x00, 0x03, bytes 1..15] (data ID = CAN ID 0x300).
      *
      * Range: 0..255 (0..255 -)
      * Scale: 1
@@ -580,7 +713,25 @@ struct frac_can_ecu_status_t {
     uint8_t mode;
 
     /**
-     * 1 = front-left input rejected in at least one control step since the previous EcuStatus (sensor fault bit, CRC, counter, timeout or out-of-range); the corner's force is then 0 N.
+     * 1 = a frame with one of the ECU's own transmit IDs (ActuatorCmd, EcuStatus, EcuRhoHat, EcuRhoHatD) that the ECU did not send was received since the previous EcuStatus.
+     *
+     * Range: 0..1 (0..1 -)
+     * Scale: 1
+     * Offset: 0
+     */
+    uint8_t masquerade;
+
+    /**
+     * 1 = TesterCmd is verified with the public development key (tests and benches only, never in a vehicle).
+     *
+     * Range: 0..1 (0..1 -)
+     * Scale: 1
+     * Offset: 0
+     */
+    uint8_t development_key;
+
+    /**
+     * 1 = front left was not controlled by the law in at least one control step since the previous EcuStatus (its force ramping to or held at 0 N); DegradeFL says why.
      *
      * Range: 0..1 (0..1 -)
      * Scale: 1
@@ -659,6 +810,168 @@ struct frac_can_ecu_status_t {
      * Offset: 0
      */
     uint32_t cycle_counter;
+
+    /**
+     * Why Mode is what it is: POWER_ON default, or an authenticated TesterCmd.
+     *
+     * Range: 0..1 (0..1 -)
+     * Scale: 1
+     * Offset: 0
+     */
+    uint8_t mode_reason;
+
+    /**
+     * 1 = an authenticated ResetAdaptation was applied since the previous EcuStatus.
+     *
+     * Range: 0..1 (0..1 -)
+     * Scale: 1
+     * Offset: 0
+     */
+    uint8_t adaptation_reset;
+
+    /**
+     * Verdict on the last TesterCmd received since the previous EcuStatus (NONE if none).
+     *
+     * Range: 0..12 (0..12 -)
+     * Scale: 1
+     * Offset: 0
+     */
+    uint8_t tester_verdict;
+
+    /**
+     * Worst AUTOSAR-style E2E check status of the front-left samples over the control steps since the previous EcuStatus.
+     *
+     * Range: 0..5 (0..5 -)
+     * Scale: 1
+     * Offset: 0
+     */
+    uint8_t e2e_status_fl;
+
+    /**
+     * Why front left was not controlled (last reason since the previous EcuStatus), NONE if it was controlled in every step.
+     *
+     * Range: 0..8 (0..8 -)
+     * Scale: 1
+     * Offset: 0
+     */
+    uint8_t degrade_fl;
+
+    /**
+     * 1 = the front-left force was moving on a ramp (to 0 N after a fault or mode change, back up on recovery) in at least one step since the previous EcuStatus.
+     *
+     * Range: 0..1 (0..1 -)
+     * Scale: 1
+     * Offset: 0
+     */
+    uint8_t ramp_fl;
+
+    /**
+     * As E2eStatusFL, front right.
+     *
+     * Range: 0..5 (0..5 -)
+     * Scale: 1
+     * Offset: 0
+     */
+    uint8_t e2e_status_fr;
+
+    /**
+     * As DegradeFL, front right.
+     *
+     * Range: 0..8 (0..8 -)
+     * Scale: 1
+     * Offset: 0
+     */
+    uint8_t degrade_fr;
+
+    /**
+     * As RampFL, front right.
+     *
+     * Range: 0..1 (0..1 -)
+     * Scale: 1
+     * Offset: 0
+     */
+    uint8_t ramp_fr;
+
+    /**
+     * As E2eStatusFL, rear left.
+     *
+     * Range: 0..5 (0..5 -)
+     * Scale: 1
+     * Offset: 0
+     */
+    uint8_t e2e_status_rl;
+
+    /**
+     * As DegradeFL, rear left.
+     *
+     * Range: 0..8 (0..8 -)
+     * Scale: 1
+     * Offset: 0
+     */
+    uint8_t degrade_rl;
+
+    /**
+     * As RampFL, rear left.
+     *
+     * Range: 0..1 (0..1 -)
+     * Scale: 1
+     * Offset: 0
+     */
+    uint8_t ramp_rl;
+
+    /**
+     * As E2eStatusFL, rear right.
+     *
+     * Range: 0..5 (0..5 -)
+     * Scale: 1
+     * Offset: 0
+     */
+    uint8_t e2e_status_rr;
+
+    /**
+     * As DegradeFL, rear right.
+     *
+     * Range: 0..8 (0..8 -)
+     * Scale: 1
+     * Offset: 0
+     */
+    uint8_t degrade_rr;
+
+    /**
+     * As RampFL, rear right.
+     *
+     * Range: 0..1 (0..1 -)
+     * Scale: 1
+     * Offset: 0
+     */
+    uint8_t ramp_rr;
+
+    /**
+     * The 24 low bits of the freshness of the last accepted TesterCmd: a tester resynchronises to it (forward only).
+     *
+     * Range: 0..16777215 (0..16777215 -)
+     * Scale: 1
+     * Offset: 0
+     */
+    uint32_t freshness_latest;
+
+    /**
+     * 1 = TesterCmd is locked out (8 consecutive frames with a bad MAC; 1 s): every TesterCmd is refused unverified.
+     *
+     * Range: 0..1 (0..1 -)
+     * Scale: 1
+     * Offset: 0
+     */
+    uint8_t tester_lockout;
+
+    /**
+     * 1 = no usable TesterCmd key (slot blank, corrupt, or a development key refused): every TesterCmd is refused.
+     *
+     * Range: 0..1 (0..1 -)
+     * Scale: 1
+     * Offset: 0
+     */
+    uint8_t key_missing;
 };
 
 /**
@@ -785,6 +1098,42 @@ struct frac_can_ecu_rho_hat_d_t {
      * Offset: 0
      */
     uint16_t rho_hat_drr;
+};
+
+/**
+ * Signals in message TestClock.
+ *
+ * TEST ONLY - the virtual clock of a HIL bench: honoured only by frac-ecu --test-virtual-clock (and the harness's in-process ECU), which runs one control step at TimeUs per frame. A production ECU does not receive it (not in its filters). Never on a vehicle bus.
+ *
+ * All signal values are as on the CAN bus.
+ */
+struct frac_can_test_clock_t {
+    /**
+     * CRC-8 CRC8H2F over [0xF0, 0x07, bytes 1..7] (data ID = CAN ID 0x7F0).
+     *
+     * Range: 0..255 (0..255 -)
+     * Scale: 1
+     * Offset: 0
+     */
+    uint8_t crc;
+
+    /**
+     * Alive counter 0..15, +1 per frame, wraps 15 -> 0.
+     *
+     * Range: 0..15 (0..15 -)
+     * Scale: 1
+     * Offset: 0
+     */
+    uint8_t counter;
+
+    /**
+     * Virtual time of the control step this frame triggers, microseconds mod 2^32; frames received after it are stamped with it.
+     *
+     * Range: 0..4294967295 (0..4294967295 us)
+     * Scale: 1
+     * Offset: 0
+     */
+    uint32_t time_us;
 };
 
 /**
@@ -1232,6 +1581,24 @@ bool frac_can_tester_cmd_mode_request_is_in_range(uint8_t value);
 bool frac_can_tester_cmd_reset_adaptation_is_in_range(uint8_t value);
 
 /**
+ * Check that given signal is in allowed range.
+ *
+ * @param[in] value Signal to check.
+ *
+ * @return true if in range, false otherwise.
+ */
+bool frac_can_tester_cmd_freshness_is_in_range(uint32_t value);
+
+/**
+ * Check that given signal is in allowed range.
+ *
+ * @param[in] value Signal to check.
+ *
+ * @return true if in range, false otherwise.
+ */
+bool frac_can_tester_cmd_mac_is_in_range(uint64_t value);
+
+/**
  * Pack message EcuStatus.
  *
  * @param[out] dst_p Buffer to pack the message into.
@@ -1280,6 +1647,24 @@ bool frac_can_ecu_status_counter_is_in_range(uint8_t value);
  * @return true if in range, false otherwise.
  */
 bool frac_can_ecu_status_mode_is_in_range(uint8_t value);
+
+/**
+ * Check that given signal is in allowed range.
+ *
+ * @param[in] value Signal to check.
+ *
+ * @return true if in range, false otherwise.
+ */
+bool frac_can_ecu_status_masquerade_is_in_range(uint8_t value);
+
+/**
+ * Check that given signal is in allowed range.
+ *
+ * @param[in] value Signal to check.
+ *
+ * @return true if in range, false otherwise.
+ */
+bool frac_can_ecu_status_development_key_is_in_range(uint8_t value);
 
 /**
  * Check that given signal is in allowed range.
@@ -1361,6 +1746,168 @@ bool frac_can_ecu_status_force_sat_rr_is_in_range(uint8_t value);
  * @return true if in range, false otherwise.
  */
 bool frac_can_ecu_status_cycle_counter_is_in_range(uint32_t value);
+
+/**
+ * Check that given signal is in allowed range.
+ *
+ * @param[in] value Signal to check.
+ *
+ * @return true if in range, false otherwise.
+ */
+bool frac_can_ecu_status_mode_reason_is_in_range(uint8_t value);
+
+/**
+ * Check that given signal is in allowed range.
+ *
+ * @param[in] value Signal to check.
+ *
+ * @return true if in range, false otherwise.
+ */
+bool frac_can_ecu_status_adaptation_reset_is_in_range(uint8_t value);
+
+/**
+ * Check that given signal is in allowed range.
+ *
+ * @param[in] value Signal to check.
+ *
+ * @return true if in range, false otherwise.
+ */
+bool frac_can_ecu_status_tester_verdict_is_in_range(uint8_t value);
+
+/**
+ * Check that given signal is in allowed range.
+ *
+ * @param[in] value Signal to check.
+ *
+ * @return true if in range, false otherwise.
+ */
+bool frac_can_ecu_status_e2e_status_fl_is_in_range(uint8_t value);
+
+/**
+ * Check that given signal is in allowed range.
+ *
+ * @param[in] value Signal to check.
+ *
+ * @return true if in range, false otherwise.
+ */
+bool frac_can_ecu_status_degrade_fl_is_in_range(uint8_t value);
+
+/**
+ * Check that given signal is in allowed range.
+ *
+ * @param[in] value Signal to check.
+ *
+ * @return true if in range, false otherwise.
+ */
+bool frac_can_ecu_status_ramp_fl_is_in_range(uint8_t value);
+
+/**
+ * Check that given signal is in allowed range.
+ *
+ * @param[in] value Signal to check.
+ *
+ * @return true if in range, false otherwise.
+ */
+bool frac_can_ecu_status_e2e_status_fr_is_in_range(uint8_t value);
+
+/**
+ * Check that given signal is in allowed range.
+ *
+ * @param[in] value Signal to check.
+ *
+ * @return true if in range, false otherwise.
+ */
+bool frac_can_ecu_status_degrade_fr_is_in_range(uint8_t value);
+
+/**
+ * Check that given signal is in allowed range.
+ *
+ * @param[in] value Signal to check.
+ *
+ * @return true if in range, false otherwise.
+ */
+bool frac_can_ecu_status_ramp_fr_is_in_range(uint8_t value);
+
+/**
+ * Check that given signal is in allowed range.
+ *
+ * @param[in] value Signal to check.
+ *
+ * @return true if in range, false otherwise.
+ */
+bool frac_can_ecu_status_e2e_status_rl_is_in_range(uint8_t value);
+
+/**
+ * Check that given signal is in allowed range.
+ *
+ * @param[in] value Signal to check.
+ *
+ * @return true if in range, false otherwise.
+ */
+bool frac_can_ecu_status_degrade_rl_is_in_range(uint8_t value);
+
+/**
+ * Check that given signal is in allowed range.
+ *
+ * @param[in] value Signal to check.
+ *
+ * @return true if in range, false otherwise.
+ */
+bool frac_can_ecu_status_ramp_rl_is_in_range(uint8_t value);
+
+/**
+ * Check that given signal is in allowed range.
+ *
+ * @param[in] value Signal to check.
+ *
+ * @return true if in range, false otherwise.
+ */
+bool frac_can_ecu_status_e2e_status_rr_is_in_range(uint8_t value);
+
+/**
+ * Check that given signal is in allowed range.
+ *
+ * @param[in] value Signal to check.
+ *
+ * @return true if in range, false otherwise.
+ */
+bool frac_can_ecu_status_degrade_rr_is_in_range(uint8_t value);
+
+/**
+ * Check that given signal is in allowed range.
+ *
+ * @param[in] value Signal to check.
+ *
+ * @return true if in range, false otherwise.
+ */
+bool frac_can_ecu_status_ramp_rr_is_in_range(uint8_t value);
+
+/**
+ * Check that given signal is in allowed range.
+ *
+ * @param[in] value Signal to check.
+ *
+ * @return true if in range, false otherwise.
+ */
+bool frac_can_ecu_status_freshness_latest_is_in_range(uint32_t value);
+
+/**
+ * Check that given signal is in allowed range.
+ *
+ * @param[in] value Signal to check.
+ *
+ * @return true if in range, false otherwise.
+ */
+bool frac_can_ecu_status_tester_lockout_is_in_range(uint8_t value);
+
+/**
+ * Check that given signal is in allowed range.
+ *
+ * @param[in] value Signal to check.
+ *
+ * @return true if in range, false otherwise.
+ */
+bool frac_can_ecu_status_key_missing_is_in_range(uint8_t value);
 
 /**
  * Pack message EcuRhoHat.
@@ -1515,6 +2062,68 @@ bool frac_can_ecu_rho_hat_d_rho_hat_drl_is_in_range(uint16_t value);
  * @return true if in range, false otherwise.
  */
 bool frac_can_ecu_rho_hat_d_rho_hat_drr_is_in_range(uint16_t value);
+
+/**
+ * Unpack message TestClock.
+ *
+ * @param[out] dst_p Object to unpack the message into.
+ * @param[in] src_p Message to unpack.
+ * @param[in] size Size of src_p.
+ *
+ * @return zero(0) or negative error code.
+ */
+int frac_can_test_clock_unpack(
+    struct frac_can_test_clock_t *dst_p,
+    const uint8_t *src_p,
+    size_t size);
+
+/**
+ * Init message fields to default values from TestClock.
+ *
+ * @param[in] msg_p Message to init.
+ *
+ * @return zero(0) on success or (-1) in case of nullptr argument.
+ */
+int frac_can_test_clock_init(struct frac_can_test_clock_t *msg_p);
+
+/**
+ * Check that given signal is in allowed range.
+ *
+ * @param[in] value Signal to check.
+ *
+ * @return true if in range, false otherwise.
+ */
+bool frac_can_test_clock_crc_is_in_range(uint8_t value);
+
+/**
+ * Check that given signal is in allowed range.
+ *
+ * @param[in] value Signal to check.
+ *
+ * @return true if in range, false otherwise.
+ */
+bool frac_can_test_clock_counter_is_in_range(uint8_t value);
+
+/**
+ * Check that given signal is in allowed range.
+ *
+ * @param[in] value Signal to check.
+ *
+ * @return true if in range, false otherwise.
+ */
+bool frac_can_test_clock_time_us_is_in_range(uint32_t value);
+
+/* Reserved bits of each received message: 1 = no signal of the DBC uses the bit; a frame with any
+ * of them set is rejected (generated from the DBC by python -m frac.codegen.codec). */
+#define FRAC_CAN_SENSOR_FL_RESERVED_BITS { 0x00u, 0xE0u, 0x00u, 0x00u, 0x00u, 0x00u, 0x00u, 0x00u }
+#define FRAC_CAN_SENSOR_FR_RESERVED_BITS { 0x00u, 0xE0u, 0x00u, 0x00u, 0x00u, 0x00u, 0x00u, 0x00u }
+#define FRAC_CAN_SENSOR_RL_RESERVED_BITS { 0x00u, 0xE0u, 0x00u, 0x00u, 0x00u, 0x00u, 0x00u, 0x00u }
+#define FRAC_CAN_SENSOR_RR_RESERVED_BITS { 0x00u, 0xE0u, 0x00u, 0x00u, 0x00u, 0x00u, 0x00u, 0x00u }
+#define FRAC_CAN_TESTER_CMD_RESERVED_BITS { 0x00u, 0x80u, 0xFFu, 0xFFu, 0xFFu, 0xFFu, 0xFFu, 0xFFu, 0x00u, 0x00u, 0x00u, 0x00u, 0x00u, 0x00u, 0x00u, 0x00u }
+#define FRAC_CAN_TEST_CLOCK_RESERVED_BITS { 0x00u, 0xF0u, 0xFFu, 0xFFu, 0x00u, 0x00u, 0x00u, 0x00u }
+
+/* Minimum gap of each spontaneous message, ms (the DBC's GenMsgDelayTime). */
+#define FRAC_CAN_TESTER_CMD_MIN_GAP_MS (10u)
 
 #ifdef __cplusplus
 }

@@ -81,6 +81,15 @@ uint8_t frac_e2e_counter_next(uint8_t counter);
 uint8_t frac_e2e_counter_delta(uint8_t previous, uint8_t current);
 
 /**
+ * frac_e2e_check_counter — the counter part of frac_e2e_check for a frame whose length and
+ * CRC have already been checked by the caller: the first call after reset is OK and syncs;
+ * after that delta 0 -> REPEATED (state kept), 1 -> OK, 2..max_delta -> OK_LOST_FRAMES,
+ * larger -> WRONG_SEQUENCE. OK, OK_LOST_FRAMES and WRONG_SEQUENCE store the counter.
+ * counter is taken mod 16; max_delta is clamped to 1..15.
+ */
+frac_e2e_verdict frac_e2e_check_counter(frac_e2e_rx_state *state, uint8_t counter, uint8_t max_delta);
+
+/**
  * frac_e2e_check — receive check of one frame; updates *state.
  *
  * Order: length (len != expected_len or len < 2 -> BAD_LENGTH), CRC

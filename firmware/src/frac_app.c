@@ -4,10 +4,10 @@
  *
  * Layout of this file:
  *   1. law adapter     - the only code that knows the law's API (frac_law.h)
- *   2. rx check table  - one const row per received message
- *   3. supervision     - leaky bucket, corner faults, timeouts
- *   4. handlers        - sensor frames, TesterCmd
- *   5. control step    - law per healthy corner, ActuatorCmd, status frames
+ *   2. rx check table  - one const row per received ID
+ *   3. supervision     - leaky bucket, corner faults, timeouts, rejections
+ *   4. handlers        - sensor content and plausibility, TesterCmd authentication
+ *   5. control step    - stuck check, law per controlled corner, output stage, transmit
  *   6. public API      - init, on_frame (THE check loop), poll, tick, accessors
  */
 #include "frac_app.h"
@@ -18,11 +18,16 @@
 #include "frac_can.h"
 #include "frac_e2e.h"
 #include "frac_fixed.h"
+#include "frac_output.h"
+#include "frac_secoc.h"
 
 #define STD_ID_MASK 0x7FFu
 #define SENSOR_PERIOD_US (FRAC_CAN_SENSOR_FL_CYCLE_TIME_MS * 1000u)
+#define TESTER_GAP_US (FRAC_CAN_TESTER_CMD_MIN_GAP_MS * 1000u)
 #define NO_CORNER 0xFFu
+#define NO_FRAME 0xFFu       /* frac_app_corner.e2e_step before the first frame of a step */
 #define RHO_RAW_MAX 8191u    /* 13-bit unsigned fields of EcuRhoHat / EcuRhoHatD */
+#define MIN_GAP_US(period_us) ((period_us) * FRAC_APP_MIN_GAP_NUM / FRAC_APP_MIN_GAP_DEN)
 
 enum { TX_ACTUATOR = 0, TX_STATUS = 1, TX_RHO = 2, TX_RHO_D = 3 };
 
@@ -36,6 +41,11 @@ static void count(uint32_t *counter)
 static void count_n(uint32_t *counter, uint32_t n)
 {
     *counter = (UINT32_MAX - *counter < n) ? UINT32_MAX : *counter + n;
+}
+
+static int32_t abs32(int32_t v)
+{
+    return (v < 0) ? -v : v;
 }
 
 /* ======================================================================= */
@@ -112,22 +122,31 @@ typedef struct {
     frac_app_sample sample;
 } sensor_frame;
 
+/* What a row supervises. */
+typedef enum {
+    RX_SENSOR = 0,  /* a corner's sensor: rate, E2E (CRC + counter), content, plausibility, bucket */
+    RX_COMMAND = 1, /* TesterCmd: rate, CRC, reserved bits, then SecOC */
+    RX_OWN = 2      /* one of the ECU's own transmit IDs: any frame is a masquerade */
+} rx_kind;
+
 struct rx_check;
-/* Handler of a frame that passed the transport and E2E checks; returns true if accepted. */
-typedef bool (*rx_handler)(frac_app *app, const struct rx_check *chk, const uint8_t *payload,
-                           uint32_t now_us);
+/* Effect of a frame that passed the table's checks; returns true if accepted (counts its own rejections). */
+typedef bool (*rx_handler)(frac_app *app, const struct rx_check *chk, const uint8_t *payload, uint32_t now_us);
 /* Generated-codec unpack of one sensor message into the common layout. */
 typedef bool (*sensor_decoder)(const uint8_t *payload, size_t len, sensor_frame *out);
 
 typedef struct rx_check {
     uint16_t id;             /* 11-bit CAN ID */
-    uint8_t len;             /* payload bytes (FD DLC 8) */
-    uint8_t slot;            /* index into frac_app.rx: the row's own index (RX_ROW) */
+    uint8_t len;             /* payload bytes (DBC length) */
+    uint8_t slot;            /* index into frac_app.rx: the row's own index */
     uint8_t corner;          /* FRAC_CORNER_*, or NO_CORNER */
-    uint32_t period_us;      /* nominal cycle (sensors); 0: spontaneous (TesterCmd) */
+    uint8_t kind;            /* rx_kind */
+    uint32_t min_gap_us;     /* minimum inter-arrival (FRAC_APP_MIN_GAP_*); 0 = not supervised */
+    uint32_t period_us;      /* nominal cycle (sensors); 0: spontaneous */
     uint8_t timeout_periods; /* silence > timeout_periods * period_us = timeout; 0 = not supervised */
-    uint8_t max_delta;       /* largest accepted counter advance */
+    uint8_t max_delta;       /* largest accepted counter advance; 0 = counter not checked */
     uint8_t bad_limit;       /* leaky bucket limit; 0 = no bucket */
+    const uint8_t *reserved; /* len bytes, 1 = bit must be 0 (generated from the DBC); NULL = none */
     rx_handler handler;
     sensor_decoder decode;   /* sensors only */
 } rx_check;
@@ -157,30 +176,54 @@ DEFINE_SENSOR_DECODER(decode_sensor_fr, sensor_fr)
 DEFINE_SENSOR_DECODER(decode_sensor_rl, sensor_rl)
 DEFINE_SENSOR_DECODER(decode_sensor_rr, sensor_rr)
 
+/* Reserved-bit masks, one home: the DBC (generated into frac_can.h). */
+static const uint8_t k_reserved_fl[FRAC_CAN_SENSOR_FL_LENGTH] = FRAC_CAN_SENSOR_FL_RESERVED_BITS;
+static const uint8_t k_reserved_fr[FRAC_CAN_SENSOR_FR_LENGTH] = FRAC_CAN_SENSOR_FR_RESERVED_BITS;
+static const uint8_t k_reserved_rl[FRAC_CAN_SENSOR_RL_LENGTH] = FRAC_CAN_SENSOR_RL_RESERVED_BITS;
+static const uint8_t k_reserved_rr[FRAC_CAN_SENSOR_RR_LENGTH] = FRAC_CAN_SENSOR_RR_RESERVED_BITS;
+static const uint8_t k_reserved_tester[FRAC_CAN_TESTER_CMD_LENGTH] = FRAC_CAN_TESTER_CMD_RESERVED_BITS;
+
 /*
- * One row per received message, keyed by its slot: the sensor frame of corner c is row c
- * (slot = row = corner, which frac_app.rx, frac_app.corner and control_step rely on), TesterCmd
- * the row after them.
+ * One row per received ID, keyed by its slot: the sensor frame of corner c is row c (slot = row =
+ * corner, which frac_app.rx, frac_app.corner and control_step rely on), TesterCmd the row after
+ * them, then the ECU's own transmit IDs (masquerade supervision).
  */
-#define SENSOR_ROW(c, MSG, decoder)                                                                    \
+#define SENSOR_ROW(c, MSG, decoder, mask)                                                              \
     [c] = { .id = FRAC_CAN_##MSG##_FRAME_ID, .len = FRAC_CAN_##MSG##_LENGTH, .slot = (c), .corner = (c),  \
-            .period_us = SENSOR_PERIOD_US, .timeout_periods = FRAC_APP_SENSOR_TIMEOUT_PERIODS,             \
-            .max_delta = FRAC_APP_SENSOR_MAX_DELTA, .bad_limit = FRAC_APP_BAD_LIMIT, .handler = on_sensor, \
-            .decode = (decoder) }
+            .kind = RX_SENSOR, .min_gap_us = MIN_GAP_US(SENSOR_PERIOD_US), .period_us = SENSOR_PERIOD_US,  \
+            .timeout_periods = FRAC_APP_SENSOR_TIMEOUT_PERIODS, .max_delta = FRAC_APP_SENSOR_MAX_DELTA,    \
+            .bad_limit = FRAC_APP_BAD_LIMIT, .reserved = (mask), .handler = on_sensor, .decode = (decoder) }
+#define OWN_ROW(i, MSG)                                                                                   \
+    [FRAC_APP_RX_OWN_FIRST + (i)] = { .id = FRAC_CAN_##MSG##_FRAME_ID, .len = FRAC_CAN_##MSG##_LENGTH,      \
+                                      .slot = FRAC_APP_RX_OWN_FIRST + (i), .corner = NO_CORNER, .kind = RX_OWN, \
+                                      .min_gap_us = 0u, .period_us = 0u, .timeout_periods = 0u, .max_delta = 0u, \
+                                      .bad_limit = 0u, .reserved = NULL, .handler = NULL, .decode = NULL }
 
 static const rx_check k_rx_checks[FRAC_APP_RX_MESSAGES] = {
-    SENSOR_ROW(FRAC_CORNER_FL, SENSOR_FL, decode_sensor_fl),
-    SENSOR_ROW(FRAC_CORNER_FR, SENSOR_FR, decode_sensor_fr),
-    SENSOR_ROW(FRAC_CORNER_RL, SENSOR_RL, decode_sensor_rl),
-    SENSOR_ROW(FRAC_CORNER_RR, SENSOR_RR, decode_sensor_rr),
-    /* spontaneous: no period and no timeout, any counter change is a new command, no bucket */
+    SENSOR_ROW(FRAC_CORNER_FL, SENSOR_FL, decode_sensor_fl, k_reserved_fl),
+    SENSOR_ROW(FRAC_CORNER_FR, SENSOR_FR, decode_sensor_fr, k_reserved_fr),
+    SENSOR_ROW(FRAC_CORNER_RL, SENSOR_RL, decode_sensor_rl, k_reserved_rl),
+    SENSOR_ROW(FRAC_CORNER_RR, SENSOR_RR, decode_sensor_rr, k_reserved_rr),
+    /* spontaneous: no timeout, no counter window (the SecOC freshness decides what is new), no bucket */
     [FRAC_APP_RX_TESTER] = { .id = FRAC_CAN_TESTER_CMD_FRAME_ID, .len = FRAC_CAN_TESTER_CMD_LENGTH,
-                             .slot = FRAC_APP_RX_TESTER, .corner = NO_CORNER, .period_us = 0u,
-                             .timeout_periods = 0u, .max_delta = FRAC_E2E_COUNTER_MODULO - 1u, .bad_limit = 0u,
+                             .slot = FRAC_APP_RX_TESTER, .corner = NO_CORNER, .kind = RX_COMMAND,
+                             .min_gap_us = MIN_GAP_US(TESTER_GAP_US), .period_us = 0u, .timeout_periods = 0u,
+                             .max_delta = 0u, .bad_limit = 0u, .reserved = k_reserved_tester,
                              .handler = on_tester, .decode = NULL },
+    OWN_ROW(TX_ACTUATOR, ACTUATOR_CMD),
+    OWN_ROW(TX_STATUS, ECU_STATUS),
+    OWN_ROW(TX_RHO, ECU_RHO_HAT),
+    OWN_ROW(TX_RHO_D, ECU_RHO_HAT_D),
 };
 FRAC_STATIC_ASSERT(sizeof k_rx_checks / sizeof k_rx_checks[0] == FRAC_APP_RX_MESSAGES, one_rx_row_per_message);
 FRAC_STATIC_ASSERT(FRAC_APP_RX_TESTER == FRAC_N_CORNERS, sensor_rows_come_first);
+FRAC_STATIC_ASSERT(FRAC_CAN_TESTER_CMD_LENGTH == FRAC_APP_TESTER_MAC_FIRST + FRAC_APP_TESTER_MAC_BITS / 8u,
+                   tester_mac_ends_the_frame);
+
+/* The TesterCmd SecOC configuration (docs/security.md 1.3): both ends use the same. */
+static const frac_secoc_config k_tester_secoc = {
+    FRAC_APP_TESTER_MAC_BITS, FRAC_APP_TESTER_FV_BITS, FRAC_APP_TESTER_WINDOW, FRAC_APP_TESTER_RESERVE
+};
 
 static const rx_check *find_check(uint32_t id)
 {
@@ -198,6 +241,19 @@ static uint32_t timeout_us(const rx_check *chk)
     return chk->period_us * (uint32_t)chk->timeout_periods;
 }
 
+static bool reserved_bits_set(const rx_check *chk, const uint8_t *payload)
+{
+    uint8_t any = 0u;
+    size_t i;
+    if (chk->reserved == NULL) {
+        return false;
+    }
+    for (i = 0u; i < chk->len; ++i) {
+        any = (uint8_t)(any | (payload[i] & chk->reserved[i]));
+    }
+    return any != 0u;
+}
+
 /* ======================================================================= */
 /* 3. Supervision                                                           */
 /* ======================================================================= */
@@ -205,44 +261,67 @@ static uint32_t timeout_us(const rx_check *chk)
 static void corner_fault(frac_app *app, uint32_t corner, frac_app_fault_reason reason)
 {
     frac_app_corner *c = &app->corner[corner];
-    if (c->state != FRAC_APP_CORNER_FAULT) {
+    if (c->state != (uint8_t)FRAC_APP_CORNER_FAULT) {
         count(&app->counters.corner_faults);
-        c->state = FRAC_APP_CORNER_FAULT;
+        c->state = (uint8_t)FRAC_APP_CORNER_FAULT;
+        frac_output_ramp(&c->out); /* to 0 N on a ramp, not a step */
     }
-    c->reason = reason;
+    c->reason = (uint8_t)reason;
     c->good_streak = 0u;
     c->fresh = false;
     c->has_sample = false;
+    c->has_used = false;
+    c->still_samples = 0u;
+    c->stuck_steps = 0u;
 }
 
-/* A frame on a known ID failed a transport or E2E check. */
-static void rx_rejected(frac_app *app, const rx_check *chk)
+static void note_e2e(frac_app_corner *c, frac_app_e2e_status status)
+{
+    if (c->e2e_step == NO_FRAME || (uint8_t)status > c->e2e_step) {
+        c->e2e_step = (uint8_t)status;
+    }
+}
+
+/*
+ * A frame on a known ID failed a check: count it (one counter per frame), and for a sensor raise
+ * the leaky bucket (the corner faults with `reason` at the limit) and note its E2E status; for
+ * TesterCmd hold the verdict for EcuStatus.
+ */
+static void reject(frac_app *app, const rx_check *chk, uint32_t *counter, frac_app_e2e_status e2e,
+                   frac_app_tester_verdict verdict, frac_app_fault_reason reason)
 {
     frac_app_rx *rx = &app->rx[chk->slot];
+    count(counter);
+    if (chk->kind == (uint8_t)RX_COMMAND) {
+        app->tester.verdict_held = (uint8_t)verdict;
+        return;
+    }
     if (chk->corner == NO_CORNER || chk->bad_limit == 0u) {
         return;
+    }
+    if (e2e != FRAC_APP_E2E_VALID) {
+        note_e2e(&app->corner[chk->corner], e2e);
     }
     rx->bad_level = (uint8_t)((rx->bad_level + FRAC_APP_BAD_UP >= chk->bad_limit)
                                   ? chk->bad_limit
                                   : rx->bad_level + FRAC_APP_BAD_UP);
     if (rx->bad_level >= chk->bad_limit) {
-        corner_fault(app, chk->corner, FRAC_APP_FAULT_BAD_FRAMES);
-    } else if (app->corner[chk->corner].state == FRAC_APP_CORNER_FAULT) {
+        corner_fault(app, chk->corner, reason);
+    } else if (app->corner[chk->corner].state == (uint8_t)FRAC_APP_CORNER_FAULT) {
         app->corner[chk->corner].good_streak = 0u; /* recovery needs CONSECUTIVE good frames */
     }
 }
 
-/* A frame passed the E2E checks: the message is alive. */
+/* A sensor frame passed the E2E checks: the message is alive. */
 static void rx_valid(frac_app *app, const rx_check *chk, uint32_t now_us)
 {
     frac_app_rx *rx = &app->rx[chk->slot];
     size_t i;
     rx->alive = true;
     rx->last_valid_us = now_us;
-    rx->bad_level = (uint8_t)((rx->bad_level > FRAC_APP_BAD_DOWN) ? rx->bad_level - FRAC_APP_BAD_DOWN : 0u);
-    if (app->trigger == FRAC_APP_TIMER && chk->corner != NO_CORNER && !app->grace_started) {
-        /* Timer mode start-up: a corner never heard of gets one timeout from the
-         * first sensor frame of any corner, then times out (counted, FAULT). */
+    if (!app->grace_started) {
+        /* Start-up: a corner never heard of gets one timeout from the first sensor frame of
+         * any corner, then times out (counted, FAULT). */
         app->grace_started = true;
         for (i = 0u; i < FRAC_APP_RX_MESSAGES; ++i) {
             if (k_rx_checks[i].corner != NO_CORNER && !app->rx[i].alive) {
@@ -265,13 +344,10 @@ static void message_timed_out(frac_app *app, const rx_check *chk)
     }
 }
 
-/* Timer mode: wall-clock timeouts (silence > timeout_periods * period_us). */
+/* Timeouts (silence > timeout_periods * period_us of the caller's clock). */
 static void supervise_timeouts(frac_app *app, uint32_t now_us)
 {
     size_t i;
-    if (app->trigger != FRAC_APP_TIMER) {
-        return; /* lockstep counts missed steps instead (lockstep_supervise) */
-    }
     for (i = 0u; i < FRAC_APP_RX_MESSAGES; ++i) {
         const rx_check *chk = &k_rx_checks[i];
         const frac_app_rx *rx = &app->rx[chk->slot];
@@ -282,42 +358,51 @@ static void supervise_timeouts(frac_app *app, uint32_t now_us)
     }
 }
 
-/* Lockstep: at each step, a corner without an E2E-valid frame in the set has
- * missed one period; timeout_periods consecutive misses are its timeout. */
-static void lockstep_supervise(frac_app *app)
-{
-    size_t i;
-    for (i = 0u; i < FRAC_APP_RX_MESSAGES; ++i) {
-        const rx_check *chk = &k_rx_checks[i];
-        frac_app_rx *rx = &app->rx[chk->slot];
-        if (chk->corner == NO_CORNER || chk->timeout_periods == 0u) {
-            continue;
-        }
-        if (app->corner[chk->corner].pending) {
-            rx->missed_steps = 0u;
-        } else if (rx->alive) {
-            ++rx->missed_steps;
-            if (rx->missed_steps >= chk->timeout_periods) {
-                message_timed_out(app, chk);
-            }
-        }
-    }
-}
-
 /* ======================================================================= */
 /* 4. Handlers                                                              */
 /* ======================================================================= */
 
+/*
+ * Plausibility of a sample against the corner's previous accepted one, `gap` counter periods
+ * earlier: the step limits (FRAC_APP_PLAUS_STEP_*) scaled by the gap, and the deflection change
+ * against the mean reported deflection rate. Returns the counter to raise, NULL if plausible.
+ * Rate x time in deflection LSB: rate raw 1e-4 m/s x gap x 1e-3 s / 5e-6 m = rate x gap / 50, so the
+ * trapezoid (r0 + r1) / 2 x gap / 50 = (r0 + r1) x gap / 100.
+ */
+static uint32_t *implausible(frac_app *app, const frac_app_sample *prev, const frac_app_sample *s, uint32_t gap)
+{
+    const int32_t n = (int32_t)gap;
+    const int32_t d_change = (int32_t)s->deflection - (int32_t)prev->deflection;
+    const int32_t predicted = ((int32_t)prev->deflection_rate + (int32_t)s->deflection_rate) * n / 100;
+    if (abs32(d_change) > FRAC_APP_PLAUS_STEP_DEFLECTION * n ||
+        abs32((int32_t)s->deflection_rate - (int32_t)prev->deflection_rate) > FRAC_APP_PLAUS_STEP_RATE * n ||
+        abs32((int32_t)s->velocity - (int32_t)prev->velocity) > FRAC_APP_PLAUS_STEP_VELOCITY * n) {
+        return &app->counters.implausible_step;
+    }
+    if (abs32(d_change - predicted) > FRAC_APP_PLAUS_RATE_TOLERANCE + abs32(predicted) / 4) {
+        return &app->counters.implausible_rate;
+    }
+    return NULL;
+}
+
+static bool same_sample(const frac_app_sample *a, const frac_app_sample *b)
+{
+    return a->deflection == b->deflection && a->deflection_rate == b->deflection_rate && a->velocity == b->velocity;
+}
+
 static bool on_sensor(frac_app *app, const rx_check *chk, const uint8_t *payload, uint32_t now_us)
 {
     frac_app_corner *c = &app->corner[chk->corner];
+    frac_app_rx *rx = &app->rx[chk->slot];
+    const uint8_t counter = (uint8_t)(payload[1] & 0x0Fu);
     sensor_frame sf;
+    bool still;
 
     if (!chk->decode(payload, chk->len, &sf)) {
-        count(&app->counters.wrong_length); /* unreachable: length checked before */
+        reject(app, chk, &app->counters.wrong_length, FRAC_APP_E2E_ERROR, FRAC_APP_TESTER_NONE,
+               FRAC_APP_FAULT_BAD_FRAMES); /* unreachable: length checked before */
         return false;
     }
-    c->pending = true; /* the corner delivered its frame for this set (lockstep) */
     if (sf.fault) {
         count(&app->counters.sensor_fault);
         corner_fault(app, chk->corner, FRAC_APP_FAULT_SENSOR);
@@ -328,59 +413,153 @@ static bool on_sensor(frac_app *app, const rx_check *chk, const uint8_t *payload
         corner_fault(app, chk->corner, FRAC_APP_FAULT_OUT_OF_RANGE);
         return false;
     }
-    if (c->state == FRAC_APP_CORNER_FAULT) {
-        ++c->good_streak;
+    if (c->has_sample) {
+        uint32_t *why = implausible(app, &c->sample, &sf.sample, frac_e2e_counter_delta(c->sample_counter, counter));
+        if (why != NULL) {
+            reject(app, chk, why, FRAC_APP_E2E_VALID, FRAC_APP_TESTER_NONE, FRAC_APP_FAULT_IMPLAUSIBLE);
+            return false;
+        }
+    }
+    still = c->has_sample && same_sample(&c->sample, &sf.sample);
+    c->moved = c->has_sample && abs32((int32_t)sf.sample.deflection - (int32_t)c->sample.deflection) >= FRAC_APP_STUCK_MOVE;
+    if (still) {
+        c->still_samples = (uint16_t)((c->still_samples == UINT16_MAX) ? UINT16_MAX : c->still_samples + 1u);
+    } else {
+        c->still_samples = 0u;
+        c->stuck_steps = 0u;
+    }
+    c->sample = sf.sample;
+    c->sample_counter = counter;
+    c->sample_us = now_us;
+    c->has_sample = true;
+    rx->bad_level = (uint8_t)((rx->bad_level > FRAC_APP_BAD_DOWN) ? rx->bad_level - FRAC_APP_BAD_DOWN : 0u);
+    if (c->state == (uint8_t)FRAC_APP_CORNER_FAULT) {
+        /* a corner faulted as stuck qualifies only with samples that change */
+        c->good_streak = (c->reason == (uint8_t)FRAC_APP_FAULT_STUCK && still) ? 0u : (uint8_t)(c->good_streak + 1u);
         if (c->good_streak < FRAC_APP_RECOVERY_FRAMES) {
             return true; /* good, but the corner is still qualifying */
         }
-        /* Recovered: restart the corner's law from its initial state. */
+        /* Recovered: restart the corner's law from its initial state, ramp back up. */
         law_reset_corner(&app->law, chk->corner);
         app->rho_hat_raw[chk->corner] = 0u;
         app->rho_hat_d_raw[chk->corner] = 0u;
         count(&app->counters.corner_recoveries);
         c->good_streak = 0u;
+        c->has_used = false;
+        frac_output_ramp(&c->out);
+    } else if (c->state == (uint8_t)FRAC_APP_CORNER_INIT) {
+        frac_output_ramp(&c->out);
     }
-    c->state = FRAC_APP_CORNER_OK;
-    c->sample = sf.sample;
-    c->sample_us = now_us;
-    c->has_sample = true;
+    c->state = (uint8_t)FRAC_APP_CORNER_OK;
     c->fresh = true;
     return true;
 }
 
-static bool on_tester(frac_app *app, const rx_check *chk, const uint8_t *payload, uint32_t now_us)
+static void ramp_all(frac_app *app)
 {
-    struct frac_can_tester_cmd_t m;
-    (void)now_us;
-    if (frac_can_tester_cmd_unpack(&m, payload, chk->len) != 0) {
-        count(&app->counters.wrong_length); /* unreachable: length checked before */
-        return false;
+    uint32_t i;
+    for (i = 0u; i < FRAC_N_CORNERS; ++i) {
+        frac_output_ramp(&app->corner[i].out);
     }
+}
+
+static void apply_tester_command(frac_app *app, const struct frac_can_tester_cmd_t *m)
+{
     count(&app->counters.tester_commands);
-    if (m.mode_request != FRAC_CAN_TESTER_CMD_MODE_REQUEST_KEEP_CHOICE) {
+    if (m->mode_request != FRAC_CAN_TESTER_CMD_MODE_REQUEST_KEEP_CHOICE) {
         /* ModeRequest 0..2 are the law's FRAC_MODE_* values (frac_law.h) */
-        law_set_mode(&app->law, (frac_mode_t)m.mode_request);
+        if ((frac_mode_t)m->mode_request != app->law.mode) {
+            ramp_all(app);
+        }
+        law_set_mode(&app->law, (frac_mode_t)m->mode_request);
+        app->tester.mode_reason = (uint8_t)FRAC_APP_MODE_TESTER;
         count(&app->counters.mode_changes);
     }
-    if (m.reset_adaptation != 0u) {
+    if (m->reset_adaptation != 0u) {
         law_reset_adaptation(&app->law);
+        app->tester.reset_held = true;
+        ramp_all(app);
         count(&app->counters.adaptation_resets);
     }
-    return true;
+}
+
+/* TesterCmd passed transport, rate, CRC and reserved bits: lockout, key, then SecOC (docs/security.md 3). */
+static bool on_tester(frac_app *app, const rx_check *chk, const uint8_t *payload, uint32_t now_us)
+{
+    frac_app_tester *t = &app->tester;
+    frac_app_counters *n = &app->counters;
+    struct frac_can_tester_cmd_t m;
+    frac_secoc_status verdict;
+
+    if (t->locked_out && (uint32_t)(now_us - t->lockout_start_us) >= FRAC_APP_TESTER_LOCKOUT_US) {
+        t->locked_out = false;
+    }
+    if (t->locked_out) {
+        reject(app, chk, &n->tester_locked_out, FRAC_APP_E2E_VALID, FRAC_APP_TESTER_LOCKED_OUT, FRAC_APP_FAULT_NONE);
+        return false;
+    }
+    if (!t->key_ok) {
+        reject(app, chk, &n->tester_no_key, FRAC_APP_E2E_VALID, FRAC_APP_TESTER_NO_KEY, FRAC_APP_FAULT_NONE);
+        return false;
+    }
+    if (frac_can_tester_cmd_unpack(&m, payload, chk->len) != 0) {
+        reject(app, chk, &n->wrong_length, FRAC_APP_E2E_ERROR, FRAC_APP_TESTER_BAD_FRAME,
+               FRAC_APP_FAULT_NONE); /* unreachable: length checked before */
+        return false;
+    }
+    verdict = frac_secoc_rx_verify(&t->rx, (uint32_t)chk->id, &payload[FRAC_APP_TESTER_AUTH_FIRST],
+                                   FRAC_APP_TESTER_AUTH_BYTES, (uint64_t)m.freshness,
+                                   &payload[FRAC_APP_TESTER_MAC_FIRST]);
+    if (verdict == FRAC_SECOC_ACCEPTED) {
+        t->failures = 0u;
+        t->verdict_held = (uint8_t)FRAC_APP_TESTER_ACCEPTED;
+        apply_tester_command(app, &m);
+        return true;
+    }
+    switch (verdict) {
+    case FRAC_SECOC_REPLAY:
+        reject(app, chk, &n->tester_replay, FRAC_APP_E2E_VALID, FRAC_APP_TESTER_REPLAY, FRAC_APP_FAULT_NONE);
+        break;
+    case FRAC_SECOC_STALE:
+        reject(app, chk, &n->tester_stale, FRAC_APP_E2E_VALID, FRAC_APP_TESTER_STALE, FRAC_APP_FAULT_NONE);
+        break;
+    case FRAC_SECOC_OUT_OF_WINDOW:
+        reject(app, chk, &n->tester_out_of_window, FRAC_APP_E2E_VALID, FRAC_APP_TESTER_OUT_OF_WINDOW,
+               FRAC_APP_FAULT_NONE);
+        break;
+    case FRAC_SECOC_PERSIST_FAILED:
+        reject(app, chk, &n->tester_persist_failed, FRAC_APP_E2E_VALID, FRAC_APP_TESTER_PERSIST_FAILED,
+               FRAC_APP_FAULT_NONE);
+        break;
+    case FRAC_SECOC_NO_KEY:
+    case FRAC_SECOC_BAD_CONFIG:
+        reject(app, chk, &n->tester_no_key, FRAC_APP_E2E_VALID, FRAC_APP_TESTER_NO_KEY, FRAC_APP_FAULT_NONE);
+        break;
+    default: /* FRAC_SECOC_BAD_MAC (MALFORMED cannot occur: the field holds exactly fv_bits) */
+        reject(app, chk, &n->tester_bad_mac, FRAC_APP_E2E_VALID, FRAC_APP_TESTER_BAD_MAC, FRAC_APP_FAULT_NONE);
+        if (++t->failures >= FRAC_APP_TESTER_LOCKOUT_FAILURES) {
+            t->failures = 0u;
+            t->locked_out = true;
+            t->lockout_start_us = now_us;
+            count(&n->tester_lockouts);
+        }
+        break;
+    }
+    return false;
 }
 
 /* ======================================================================= */
 /* 5. Control step and transmission                                         */
 /* ======================================================================= */
 
-static void transmit(frac_app *app, uint32_t id, const uint8_t payload[8])
+static void transmit(frac_app *app, uint32_t id, const uint8_t *payload, uint8_t len)
 {
     frac_can_frame f;
     memset(&f, 0, sizeof f);
     f.id = id;
     f.flags = (uint8_t)(FRAC_CAN_FLAG_FD | FRAC_CAN_FLAG_BRS);
-    f.len = 8u;
-    memcpy(f.data, payload, 8u);
+    f.len = len;
+    memcpy(f.data, payload, len);
     if (app->port.send(app->port.ctx, &f) == 0) {
         count(&app->counters.tx_frames);
     } else {
@@ -389,25 +568,25 @@ static void transmit(frac_app *app, uint32_t id, const uint8_t payload[8])
 }
 
 /* Seal with CRC (counter already packed), advance the counter, send. */
-static void seal_and_send(frac_app *app, uint32_t id, uint8_t payload[8], uint8_t *counter)
+static void seal_and_send(frac_app *app, uint32_t id, uint8_t *payload, uint8_t len, uint8_t *counter)
 {
-    (void)frac_e2e_seal((uint16_t)id, payload, 8u);
+    (void)frac_e2e_seal((uint16_t)id, payload, len);
     *counter = frac_e2e_counter_next(*counter);
-    transmit(app, id, payload);
+    transmit(app, id, payload, len);
 }
 
 static void send_actuator_cmd(frac_app *app)
 {
     struct frac_can_actuator_cmd_t m;
-    uint8_t buf[8];
+    uint8_t buf[FRAC_CAN_ACTUATOR_CMD_LENGTH];
     (void)frac_can_actuator_cmd_init(&m);
     m.counter = app->tx_counter[TX_ACTUATOR];
-    m.force_fl = app->force_raw[0];
-    m.force_fr = app->force_raw[1];
-    m.force_rl = app->force_raw[2];
-    m.force_rr = app->force_raw[3];
-    if (frac_can_actuator_cmd_pack(buf, &m, sizeof buf) == 8) {
-        seal_and_send(app, FRAC_CAN_ACTUATOR_CMD_FRAME_ID, buf, &app->tx_counter[TX_ACTUATOR]);
+    m.force_fl = app->corner[0].out.force;
+    m.force_fr = app->corner[1].out.force;
+    m.force_rl = app->corner[2].out.force;
+    m.force_rr = app->corner[3].out.force;
+    if (frac_can_actuator_cmd_pack(buf, &m, sizeof buf) == (int)sizeof buf) {
+        seal_and_send(app, FRAC_CAN_ACTUATOR_CMD_FRAME_ID, buf, (uint8_t)sizeof buf, &app->tx_counter[TX_ACTUATOR]);
     }
 }
 
@@ -416,16 +595,18 @@ static uint8_t bit_of(uint8_t bits, uint32_t i)
     return (uint8_t)(((uint32_t)bits >> i) & 1u);
 }
 
-static void send_status_frames(frac_app *app)
+/* EcuStatus: mode and why, per-corner held bits, E2E and degradation, security state (docs/can-contract.md). */
+static void send_ecu_status(frac_app *app)
 {
+    const frac_app_corner *c = app->corner;
     struct frac_can_ecu_status_t st;
-    struct frac_can_ecu_rho_hat_t rho;
-    struct frac_can_ecu_rho_hat_d_t rhod;
-    uint8_t buf[8];
+    uint8_t buf[FRAC_CAN_ECU_STATUS_LENGTH];
 
     (void)frac_can_ecu_status_init(&st);
     st.counter = app->tx_counter[TX_STATUS];
     st.mode = (uint8_t)app->law.mode;
+    st.masquerade = app->masquerade_held ? (uint8_t)1u : (uint8_t)0u;
+    st.development_key = app->tester.development_key ? (uint8_t)1u : (uint8_t)0u;
     st.corner_fault_fl = bit_of(app->held_fault_bits, 0u);
     st.corner_fault_fr = bit_of(app->held_fault_bits, 1u);
     st.corner_fault_rl = bit_of(app->held_fault_bits, 2u);
@@ -435,9 +616,37 @@ static void send_status_frames(frac_app *app)
     st.force_sat_rl = bit_of(app->held_sat_bits, 2u);
     st.force_sat_rr = bit_of(app->held_sat_bits, 3u);
     st.cycle_counter = app->cycle_counter;
-    if (frac_can_ecu_status_pack(buf, &st, sizeof buf) == 8) {
-        seal_and_send(app, FRAC_CAN_ECU_STATUS_FRAME_ID, buf, &app->tx_counter[TX_STATUS]);
+    st.mode_reason = app->tester.mode_reason;
+    st.adaptation_reset = app->tester.reset_held ? (uint8_t)1u : (uint8_t)0u;
+    st.tester_verdict = app->tester.verdict_held;
+    st.e2e_status_fl = c[0].e2e_held;
+    st.e2e_status_fr = c[1].e2e_held;
+    st.e2e_status_rl = c[2].e2e_held;
+    st.e2e_status_rr = c[3].e2e_held;
+    st.degrade_fl = c[0].held_reason;
+    st.degrade_fr = c[1].held_reason;
+    st.degrade_rl = c[2].held_reason;
+    st.degrade_rr = c[3].held_reason;
+    st.ramp_fl = bit_of(app->held_ramp_bits, 0u);
+    st.ramp_fr = bit_of(app->held_ramp_bits, 1u);
+    st.ramp_rl = bit_of(app->held_ramp_bits, 2u);
+    st.ramp_rr = bit_of(app->held_ramp_bits, 3u);
+    st.freshness_latest = (uint32_t)(frac_app_tester_freshness(app) & 0xFFFFFFu);
+    st.tester_lockout = app->tester.locked_out ? (uint8_t)1u : (uint8_t)0u;
+    st.key_missing = app->tester.key_ok ? (uint8_t)0u : (uint8_t)1u;
+    if (frac_can_ecu_status_pack(buf, &st, sizeof buf) == (int)sizeof buf) {
+        seal_and_send(app, FRAC_CAN_ECU_STATUS_FRAME_ID, buf, (uint8_t)sizeof buf, &app->tx_counter[TX_STATUS]);
     }
+}
+
+static void send_status_frames(frac_app *app)
+{
+    struct frac_can_ecu_rho_hat_t rho;
+    struct frac_can_ecu_rho_hat_d_t rhod;
+    uint8_t buf[FRAC_CAN_ECU_RHO_HAT_LENGTH];
+    uint32_t i;
+
+    send_ecu_status(app);
 
     (void)frac_can_ecu_rho_hat_init(&rho);
     rho.counter = app->tx_counter[TX_RHO];
@@ -445,8 +654,8 @@ static void send_status_frames(frac_app *app)
     rho.rho_hat_fr = app->rho_hat_raw[1];
     rho.rho_hat_rl = app->rho_hat_raw[2];
     rho.rho_hat_rr = app->rho_hat_raw[3];
-    if (frac_can_ecu_rho_hat_pack(buf, &rho, sizeof buf) == 8) {
-        seal_and_send(app, FRAC_CAN_ECU_RHO_HAT_FRAME_ID, buf, &app->tx_counter[TX_RHO]);
+    if (frac_can_ecu_rho_hat_pack(buf, &rho, sizeof buf) == (int)sizeof buf) {
+        seal_and_send(app, FRAC_CAN_ECU_RHO_HAT_FRAME_ID, buf, (uint8_t)sizeof buf, &app->tx_counter[TX_RHO]);
     }
 
     (void)frac_can_ecu_rho_hat_d_init(&rhod);
@@ -455,70 +664,128 @@ static void send_status_frames(frac_app *app)
     rhod.rho_hat_dfr = app->rho_hat_d_raw[1];
     rhod.rho_hat_drl = app->rho_hat_d_raw[2];
     rhod.rho_hat_drr = app->rho_hat_d_raw[3];
-    if (frac_can_ecu_rho_hat_d_pack(buf, &rhod, sizeof buf) == 8) {
-        seal_and_send(app, FRAC_CAN_ECU_RHO_HAT_D_FRAME_ID, buf, &app->tx_counter[TX_RHO_D]);
+    if (frac_can_ecu_rho_hat_d_pack(buf, &rhod, sizeof buf) == (int)sizeof buf) {
+        seal_and_send(app, FRAC_CAN_ECU_RHO_HAT_D_FRAME_ID, buf, (uint8_t)sizeof buf, &app->tx_counter[TX_RHO_D]);
     }
 
     app->held_fault_bits = 0u;
     app->held_sat_bits = 0u;
+    app->held_ramp_bits = 0u;
+    app->masquerade_held = false;
+    app->tester.verdict_held = (uint8_t)FRAC_APP_TESTER_NONE;
+    app->tester.reset_held = false;
+    for (i = 0u; i < FRAC_N_CORNERS; ++i) {
+        app->corner[i].e2e_held = (uint8_t)FRAC_APP_E2E_VALID;
+        app->corner[i].held_reason = (uint8_t)FRAC_APP_FAULT_NONE;
+    }
 }
 
-/* One control step: law for every healthy corner with a usable sample, 0 N for the others. */
+/* A controlled corner whose three values stayed bit-identical while another controlled corner moved. */
+static void supervise_stuck(frac_app *app)
+{
+    uint32_t i, j;
+    for (i = 0u; i < FRAC_N_CORNERS; ++i) {
+        frac_app_corner *c = &app->corner[i];
+        bool others_moved = false;
+        if (c->state != (uint8_t)FRAC_APP_CORNER_OK || !c->fresh || c->still_samples == 0u) {
+            continue;
+        }
+        for (j = 0u; j < FRAC_N_CORNERS; ++j) {
+            const frac_app_corner *o = &app->corner[j];
+            others_moved = others_moved || (j != i && o->state == (uint8_t)FRAC_APP_CORNER_OK && o->fresh && o->moved);
+        }
+        if (others_moved && ++c->stuck_steps >= FRAC_APP_STUCK_STEPS) {
+            count(&app->counters.stuck);
+            corner_fault(app, i, FRAC_APP_FAULT_STUCK);
+        }
+    }
+}
+
+/* The E2E status of the step: the worst of its frames, NO_NEW_DATA without one, NOT_AVAILABLE when timed out. */
+static void close_e2e_step(frac_app *app, uint32_t corner)
+{
+    frac_app_corner *c = &app->corner[corner];
+    uint8_t status = c->e2e_step;
+    if (!app->rx[corner].alive) {
+        status = (uint8_t)FRAC_APP_E2E_NOT_AVAILABLE;
+    } else if (status == NO_FRAME) {
+        status = (uint8_t)FRAC_APP_E2E_NO_NEW_DATA;
+    }
+    if (status > c->e2e_held) {
+        c->e2e_held = status;
+    }
+    c->e2e_step = NO_FRAME;
+}
+
+/* The sample of this step: the new one unless a frame came too fast (then neither is trusted). */
+static const frac_app_sample *step_sample(frac_app *app, frac_app_corner *c, uint32_t corner, uint32_t now_us)
+{
+    if (c->fresh && !c->suspect) {
+        c->used = c->sample;
+        c->used_us = c->sample_us;
+        c->has_used = true;
+    } else if (c->fresh) {
+        count(&app->counters.suspect_samples);
+    } else if (c->has_used) {
+        count(&app->counters.held_samples);
+    }
+    if (!c->has_used || (uint32_t)(now_us - c->used_us) > timeout_us(&k_rx_checks[corner])) {
+        return NULL;
+    }
+    return &c->used;
+}
+
+/* One control step: law for every controlled corner, output stage, ActuatorCmd, status frames. */
 static void control_step(frac_app *app, uint32_t now_us)
 {
     uint32_t i;
-    if (app->trigger == FRAC_APP_LOCKSTEP) {
-        lockstep_supervise(app);
-    }
+    supervise_timeouts(app, now_us);
+    supervise_stuck(app);
     for (i = 0u; i < FRAC_N_CORNERS; ++i) {
         frac_app_corner *c = &app->corner[i];
         const uint8_t bit = (uint8_t)(1u << i);
-        /* OK implies a sample younger than the timeout: lockstep faults a corner at its
-         * timeout_periods-th missed step (above), timer mode at the wall-clock age check. */
-        const bool usable = c->state == FRAC_APP_CORNER_OK && c->has_sample &&
-                            (app->trigger == FRAC_APP_LOCKSTEP ||
-                             (uint32_t)(now_us - c->sample_us) <= timeout_us(&k_rx_checks[i]));
-        if (usable) {
-            law_result r;
-            if (!c->fresh) {
-                count(&app->counters.held_samples);
+        const frac_app_sample *s = NULL;
+        int16_t target = 0;
+
+        close_e2e_step(app, i);
+        if (c->state == (uint8_t)FRAC_APP_CORNER_OK) {
+            s = step_sample(app, c, i, now_us);
+            if (s == NULL) {
+                /* no usable sample for a timeout: every new one came too fast, or none came */
+                corner_fault(app, i, c->suspect ? FRAC_APP_FAULT_TOO_FAST : FRAC_APP_FAULT_TIMEOUT);
             }
-            law_step_corner(&app->law, i, &c->sample, &r);
-            app->force_raw[i] = r.force_raw;
+        }
+        if (s != NULL) {
+            law_result r;
+            law_step_corner(&app->law, i, s, &r);
+            target = r.force_raw;
             app->rho_hat_raw[i] = r.rho_hat_raw;
             app->rho_hat_d_raw[i] = r.rho_hat_d_raw;
             if (r.saturated) {
                 app->held_sat_bits = (uint8_t)(app->held_sat_bits | bit);
             }
         } else {
-            app->force_raw[i] = 0; /* safe output: the passive suspension */
+            /* safe output: the passive suspension, reached on a ramp */
             app->held_fault_bits = (uint8_t)(app->held_fault_bits | bit);
+            c->held_reason = (c->state == (uint8_t)FRAC_APP_CORNER_INIT) ? (uint8_t)FRAC_APP_FAULT_NOT_STARTED : c->reason;
             count(&app->counters.faulted_outputs);
         }
+        (void)frac_output_step(&c->out, target);
+        if (c->out.limit == FRAC_OUTPUT_RAMPING) {
+            app->held_ramp_bits = (uint8_t)(app->held_ramp_bits | bit);
+            count(&app->counters.ramp_steps);
+        } else if (c->out.limit == FRAC_OUTPUT_SLEWED) {
+            count(&app->counters.slew_limited);
+        }
         c->fresh = false;
-        c->pending = false;
+        c->suspect = false;
+        c->moved = false;
     }
     ++app->cycle_counter; /* modulo 2^32 by definition */
+    count(&app->counters.ticks);
     send_actuator_cmd(app);
     if (app->cycle_counter % FRAC_APP_STATUS_EVERY == 0u) {
         send_status_frames(app);
-    }
-}
-
-/* Lockstep: step when every alive corner has delivered its frame of this set. */
-static void lockstep_try_complete(frac_app *app, uint32_t now_us)
-{
-    uint32_t i;
-    bool any_pending = false;
-    for (i = 0u; i < FRAC_N_CORNERS; ++i) {
-        if (app->corner[i].pending) {
-            any_pending = true;
-        } else if (app->rx[i].alive) {
-            return; /* still waiting for this corner */
-        }
-    }
-    if (any_pending) {
-        control_step(app, now_us);
     }
 }
 
@@ -526,30 +793,42 @@ static void lockstep_try_complete(frac_app *app, uint32_t now_us)
 /* 6. Public API                                                            */
 /* ======================================================================= */
 
-bool frac_app_init(frac_app *app, const frac_params *params, const frac_port *port,
-                   frac_app_trigger trigger)
+static void init_security(frac_app *app, const frac_app_security *security)
 {
+    frac_app_tester *t = &app->tester;
+    if (security == NULL || security->key_slot == NULL ||
+        frac_secoc_key_load(&t->key, security->key_slot) != FRAC_SECOC_OK) {
+        return; /* no key: every TesterCmd refused */
+    }
+    t->development_key = frac_secoc_key_is_development(&t->key) != 0;
+    if (t->development_key && !security->allow_development_key) {
+        frac_secoc_key_wipe(&t->key);
+        return;
+    }
+    t->key_ok = frac_secoc_rx_init(&t->rx, &t->key, &k_tester_secoc, security->store,
+                                   security->restored_freshness) == FRAC_SECOC_OK;
+}
+
+bool frac_app_init(frac_app *app, const frac_params *params, const frac_port *port,
+                   const frac_app_security *security)
+{
+    uint32_t i;
     if (app == NULL) {
         return false;
     }
     memset(app, 0, sizeof *app);
-    if (params == NULL || port == NULL || port->send == NULL ||
-        (trigger != FRAC_APP_LOCKSTEP && trigger != FRAC_APP_TIMER)) {
+    if (params == NULL || port == NULL || port->send == NULL) {
         return false;
     }
     if (!law_init(&app->law, params)) {
         return false; /* params refused by the law (frac_params_check) */
     }
-    app->port = *port;
-    app->trigger = trigger;
-    if (trigger == FRAC_APP_LOCKSTEP) {
-        size_t i;
-        for (i = 0u; i < FRAC_APP_RX_MESSAGES; ++i) {
-            /* awaited from the start: a corner that never sends times out after
-             * timeout_periods steps closed without it (docs/ecu.md, "Lockstep") */
-            app->rx[i].alive = (k_rx_checks[i].corner != NO_CORNER);
-        }
+    for (i = 0u; i < FRAC_N_CORNERS; ++i) {
+        frac_output_init(&app->corner[i].out);
+        app->corner[i].e2e_step = NO_FRAME;
     }
+    init_security(app, security);
+    app->port = *port; /* last: a NULL send marks an inert app */
     return true;
 }
 
@@ -557,82 +836,95 @@ void frac_app_on_frame(frac_app *app, const frac_can_frame *frame, uint32_t now_
 {
     const rx_check *chk;
     frac_app_rx *rx;
+    frac_app_counters *n;
     uint8_t previous_counter;
 
     if (app == NULL || app->port.send == NULL) {
         return;
     }
-    count(&app->counters.rx_frames);
+    n = &app->counters;
+    count(&n->rx_frames);
     supervise_timeouts(app, now_us);
     if (frame == NULL) {
-        count(&app->counters.invalid_argument);
+        count(&n->invalid_argument);
         return;
     }
     /* --- transport checks: the same for every message ----------------- */
     if ((frame->flags & FRAC_CAN_FLAG_ERR) != 0u) {
-        count(&app->counters.error_frame);
+        count(&n->error_frame);
         return;
     }
     chk = ((frame->flags & FRAC_CAN_FLAG_EXT) != 0u || frame->id > STD_ID_MASK) ? NULL : find_check(frame->id);
     if (chk == NULL) {
-        count(&app->counters.unknown_id);
+        count(&n->unknown_id);
+        return;
+    }
+    if (chk->kind == (uint8_t)RX_OWN) {
+        count(&n->masquerade); /* the ECU never receives its own frames: another node sends our ID */
+        app->masquerade_held = true;
         return;
     }
     if ((frame->flags & FRAC_CAN_FLAG_RTR) != 0u) {
-        count(&app->counters.remote);
-        rx_rejected(app, chk);
+        reject(app, chk, &n->remote, FRAC_APP_E2E_ERROR, FRAC_APP_TESTER_BAD_FRAME, FRAC_APP_FAULT_BAD_FRAMES);
         return;
     }
     if ((frame->flags & FRAC_CAN_FLAG_FD) == 0u) {
-        count(&app->counters.not_fd);
-        rx_rejected(app, chk);
+        reject(app, chk, &n->not_fd, FRAC_APP_E2E_ERROR, FRAC_APP_TESTER_BAD_FRAME, FRAC_APP_FAULT_BAD_FRAMES);
         return;
     }
     if (frame->len != chk->len) {
-        count(&app->counters.wrong_length);
-        rx_rejected(app, chk);
+        reject(app, chk, &n->wrong_length, FRAC_APP_E2E_ERROR, FRAC_APP_TESTER_BAD_FRAME, FRAC_APP_FAULT_BAD_FRAMES);
         return;
     }
-    /* --- E2E: CRC and counter, parameters from the table --------------- */
+    /* --- rate: minimum inter-arrival, measured between ANY two frames on the ID --- */
     rx = &app->rx[chk->slot];
-    previous_counter = rx->e2e.last_counter;
-    switch (frac_e2e_check(&rx->e2e, chk->id, frame->data, frame->len, chk->len, chk->max_delta)) {
-    case FRAC_E2E_OK:
-        break;
-    case FRAC_E2E_OK_LOST_FRAMES:
-        count_n(&app->counters.lost_frames,
-                (uint32_t)frac_e2e_counter_delta(previous_counter, rx->e2e.last_counter) - 1u);
-        break;
-    case FRAC_E2E_REPEATED:
-        count(&app->counters.counter_repeated);
-        rx_rejected(app, chk);
-        return;
-    case FRAC_E2E_WRONG_SEQUENCE:
-        count(&app->counters.counter_jump);
-        rx_rejected(app, chk);
-        return;
-    case FRAC_E2E_BAD_CRC:
-        count(&app->counters.bad_crc);
-        rx_rejected(app, chk);
-        return;
-    case FRAC_E2E_BAD_LENGTH:
-    default:
-        count(&app->counters.wrong_length);
-        rx_rejected(app, chk);
+    if (chk->min_gap_us != 0u) {
+        const bool too_fast = rx->arrived && (uint32_t)(now_us - rx->last_arrival_us) < chk->min_gap_us;
+        rx->arrived = true;
+        rx->last_arrival_us = now_us;
+        if (too_fast) {
+            if (chk->corner != NO_CORNER) {
+                app->corner[chk->corner].suspect = true; /* two senders or a flood: trust neither frame */
+            }
+            reject(app, chk, &n->too_fast, FRAC_APP_E2E_VALID, FRAC_APP_TESTER_TOO_FAST, FRAC_APP_FAULT_TOO_FAST);
+            return;
+        }
+    }
+    /* --- E2E: CRC, reserved bits, counter (parameters from the table) --- */
+    if (frac_e2e_frame_crc(chk->id, frame->data, chk->len) != frame->data[0]) {
+        reject(app, chk, &n->bad_crc, FRAC_APP_E2E_ERROR, FRAC_APP_TESTER_BAD_CRC, FRAC_APP_FAULT_BAD_FRAMES);
         return;
     }
-    rx_valid(app, chk, now_us);
-    /* --- lockstep overrun: this corner's next frame closes the open set - */
-    if (app->trigger == FRAC_APP_LOCKSTEP && chk->corner != NO_CORNER && app->corner[chk->corner].pending) {
-        count(&app->counters.overrun_steps);
-        control_step(app, now_us);
+    if (reserved_bits_set(chk, frame->data)) {
+        reject(app, chk, &n->reserved_bits, FRAC_APP_E2E_ERROR, FRAC_APP_TESTER_RESERVED_BITS,
+               FRAC_APP_FAULT_BAD_FRAMES);
+        return;
+    }
+    if (chk->max_delta != 0u) {
+        previous_counter = rx->e2e.last_counter;
+        switch (frac_e2e_check_counter(&rx->e2e, frame->data[1], chk->max_delta)) {
+        case FRAC_E2E_OK:
+            break;
+        case FRAC_E2E_OK_LOST_FRAMES:
+            count_n(&n->lost_frames, (uint32_t)frac_e2e_counter_delta(previous_counter, rx->e2e.last_counter) - 1u);
+            break;
+        case FRAC_E2E_REPEATED:
+            reject(app, chk, &n->counter_repeated, FRAC_APP_E2E_REPEATED, FRAC_APP_TESTER_NONE,
+                   FRAC_APP_FAULT_BAD_FRAMES);
+            return;
+        default: /* FRAC_E2E_WRONG_SEQUENCE */
+            reject(app, chk, &n->counter_jump, FRAC_APP_E2E_WRONG_SEQUENCE, FRAC_APP_TESTER_NONE,
+                   FRAC_APP_FAULT_BAD_FRAMES);
+            return;
+        }
+    }
+    if (chk->corner != NO_CORNER) {
+        rx_valid(app, chk, now_us);
+        note_e2e(&app->corner[chk->corner], FRAC_APP_E2E_VALID);
     }
     /* --- content checks and effect: the message's handler -------------- */
     if (chk->handler(app, chk, frame->data, now_us)) {
-        count(&app->counters.rx_accepted);
-    }
-    if (app->trigger == FRAC_APP_LOCKSTEP) {
-        lockstep_try_complete(app, now_us);
+        count(&n->rx_accepted);
     }
 }
 
@@ -641,7 +933,7 @@ void frac_app_poll(frac_app *app, uint32_t now_us)
     if (app == NULL || app->port.send == NULL) {
         return;
     }
-    supervise_timeouts(app, now_us); /* timer mode only: lockstep decisions never read the clock */
+    supervise_timeouts(app, now_us);
 }
 
 bool frac_app_tick(frac_app *app, uint32_t now_us)
@@ -649,11 +941,6 @@ bool frac_app_tick(frac_app *app, uint32_t now_us)
     if (app == NULL || app->port.send == NULL) {
         return false;
     }
-    if (app->trigger != FRAC_APP_TIMER) {
-        count(&app->counters.ticks_ignored);
-        return false;
-    }
-    supervise_timeouts(app, now_us);
     control_step(app, now_us);
     return true;
 }
@@ -665,7 +952,17 @@ const frac_app_counters *frac_app_get_counters(const frac_app *app)
 
 frac_app_corner_state frac_app_corner_status(const frac_app *app, uint32_t corner)
 {
-    return (corner < FRAC_N_CORNERS) ? app->corner[corner].state : FRAC_APP_CORNER_FAULT;
+    return (corner < FRAC_N_CORNERS) ? (frac_app_corner_state)app->corner[corner].state : FRAC_APP_CORNER_FAULT;
+}
+
+frac_app_fault_reason frac_app_corner_reason(const frac_app *app, uint32_t corner)
+{
+    return (corner < FRAC_N_CORNERS) ? (frac_app_fault_reason)app->corner[corner].reason : FRAC_APP_FAULT_NONE;
+}
+
+int16_t frac_app_corner_force(const frac_app *app, uint32_t corner)
+{
+    return (corner < FRAC_N_CORNERS) ? app->corner[corner].out.force : (int16_t)0;
 }
 
 uint32_t frac_app_cycle_counter(const frac_app *app)
@@ -676,4 +973,14 @@ uint32_t frac_app_cycle_counter(const frac_app *app)
 frac_mode_t frac_app_mode(const frac_app *app)
 {
     return app->law.mode;
+}
+
+uint64_t frac_app_tester_freshness(const frac_app *app)
+{
+    return app->tester.key_ok ? frac_secoc_rx_latest(&app->tester.rx) : 0u;
+}
+
+uint32_t frac_app_rx_id(uint32_t index)
+{
+    return (index < FRAC_APP_RX_MESSAGES) ? (uint32_t)k_rx_checks[index].id : UINT32_MAX;
 }

@@ -81,25 +81,17 @@ uint8_t frac_e2e_counter_delta(uint8_t previous, uint8_t current)
     return (uint8_t)(((unsigned)current - (unsigned)previous) & COUNTER_MASK);
 }
 
-frac_e2e_verdict frac_e2e_check(frac_e2e_rx_state *state, uint16_t can_id, const uint8_t *payload,
-                                size_t len, size_t expected_len, uint8_t max_delta)
+frac_e2e_verdict frac_e2e_check_counter(frac_e2e_rx_state *state, uint8_t counter, uint8_t max_delta)
 {
-    uint8_t counter;
     uint8_t delta;
     frac_e2e_verdict verdict;
 
-    if (len != expected_len || len < 2u) {
-        return FRAC_E2E_BAD_LENGTH;
-    }
-    if (frac_e2e_frame_crc(can_id, payload, len) != payload[0]) {
-        return FRAC_E2E_BAD_CRC;
-    }
     if (max_delta < 1u) {
         max_delta = 1u;
     } else if (max_delta > COUNTER_MASK) {
         max_delta = COUNTER_MASK;
     }
-    counter = (uint8_t)(payload[1] & COUNTER_MASK);
+    counter = (uint8_t)(counter & COUNTER_MASK);
     if (!state->synced) {
         state->synced = true;
         state->last_counter = counter;
@@ -118,4 +110,16 @@ frac_e2e_verdict frac_e2e_check(frac_e2e_rx_state *state, uint16_t can_id, const
     }
     state->last_counter = counter;
     return verdict;
+}
+
+frac_e2e_verdict frac_e2e_check(frac_e2e_rx_state *state, uint16_t can_id, const uint8_t *payload,
+                                size_t len, size_t expected_len, uint8_t max_delta)
+{
+    if (len != expected_len || len < 2u) {
+        return FRAC_E2E_BAD_LENGTH;
+    }
+    if (frac_e2e_frame_crc(can_id, payload, len) != payload[0]) {
+        return FRAC_E2E_BAD_CRC;
+    }
+    return frac_e2e_check_counter(state, payload[1], max_delta);
 }

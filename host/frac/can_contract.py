@@ -33,6 +33,7 @@ from typing import Any
 import cantools
 from cantools.database.can import Database, Message, Signal
 
+from frac import secoc
 from frac.corners import CORNERS
 from frac.crc8 import frame_crc
 
@@ -42,7 +43,10 @@ COUNTER_SIGNAL = "Counter"  # bits 8..11 (byte 1, low nibble), unsigned, every m
 CRC_START_BIT, CRC_LENGTH = 0, 8
 COUNTER_START_BIT, COUNTER_LENGTH = 8, 4
 COUNTER_MODULO = 16  # alive counter 0..15, wraps 15 -> 0
-MAX_PAYLOAD_BYTES = 8
+MAX_PAYLOAD_BYTES = 16  # the longest frame of the contract (TesterCmd, EcuStatus); ECU buffers hold 64
+CLASSIC_MAX_PAYLOAD_BYTES = 8
+#: CAN FD payload lengths a DLC can give, up to MAX_PAYLOAD_BYTES
+FD_PAYLOAD_LENGTHS = (2, 3, 4, 5, 6, 7, 8, 12, 16)
 
 SENSOR_MESSAGES = {corner: f"Sensor{corner}" for corner in CORNERS}
 ACTUATOR_MESSAGE = "ActuatorCmd"
@@ -50,7 +54,17 @@ STATUS_MESSAGE = "EcuStatus"
 RHO_HAT_MESSAGE = "EcuRhoHat"
 RHO_HAT_D_MESSAGE = "EcuRhoHatD"
 TESTER_MESSAGE = "TesterCmd"
+TEST_CLOCK_MESSAGE = "TestClock"  # TEST ONLY: the virtual clock of a HIL bench
 MODE_REQUEST_KEEP = 3  # TesterCmd.ModeRequest raw value: leave the mode unchanged
+#: TesterCmd: the authentic payload is bytes 1..7 (after the CRC), the MAC field's bytes are the MAC's first bytes
+TESTER_AUTH_PAYLOAD = slice(1, 8)
+#: EcuStatus value tables (dbc/frac.dbc); the ECU's enums are static-asserted against the same tables
+E2E_STATUSES = ("VALID", "NO_NEW_DATA", "REPEATED", "WRONG_SEQUENCE", "ERROR", "NOT_AVAILABLE")
+DEGRADE_REASONS = ("NONE", "TIMEOUT", "SENSOR_FAULT", "OUT_OF_RANGE", "BAD_FRAMES", "TOO_FAST", "IMPLAUSIBLE",
+                   "STUCK", "NOT_STARTED")
+TESTER_VERDICTS = ("NONE", "ACCEPTED", "BAD_FRAME", "TOO_FAST", "RESERVED_BITS", "BAD_CRC", "LOCKED_OUT", "NO_KEY",
+                   "BAD_MAC", "REPLAY", "STALE", "OUT_OF_WINDOW", "PERSIST_FAILED")
+MODE_REASONS = ("POWER_ON", "TESTER_CMD")
 #: dbc/frac.dbc next to this source tree (editable install or run from source), the first default
 _SOURCE_TREE_DBC = Path(__file__).resolve().parents[2] / "dbc" / "frac.dbc"
 
@@ -202,7 +216,7 @@ def _check_timing(message: Message) -> list[str]:
 def contract_violations(db: Database) -> list[str]:
     """Every way ``db`` breaks the contract rules (empty list = conforming).
 
-    Checked per message: standard 11-bit ID, 2..8 payload bytes, one sender, Crc and
+    Checked per message: standard 11-bit ID, 2..8 payload bytes (CAN FD: also 12 or 16), one sender, Crc and
     Counter at their fixed positions, a cycle time (or minimum gap), no two signals on
     one bit, no bit beyond the payload; per signal: integer, declared min/max present,
     representable by the raw bits and on the factor grid.
@@ -211,8 +225,10 @@ def contract_violations(db: Database) -> list[str]:
     for message in db.messages:
         if message.is_extended_frame or message.frame_id > 0x7FF:
             problems.append(f"{message.name}: ID 0x{message.frame_id:X} is not an 11-bit standard ID")
-        if not 2 <= message.length <= MAX_PAYLOAD_BYTES:
-            problems.append(f"{message.name}: payload {message.length} bytes, contract allows 2..8")
+        allowed = FD_PAYLOAD_LENGTHS if message.is_fd else range(2, CLASSIC_MAX_PAYLOAD_BYTES + 1)
+        if message.length not in allowed:
+            problems.append(f"{message.name}: payload {message.length} bytes, contract allows "
+                            f"{'2..8, 12, 16 (CAN FD)' if message.is_fd else '2..8 (classic CAN)'}")
         if len(message.senders) != 1:
             problems.append(f"{message.name}: needs exactly one sender, has {message.senders}")
         problems += _check_e2e_signal(message, CRC_SIGNAL, CRC_START_BIT, CRC_LENGTH)
@@ -596,7 +612,12 @@ def decode_actuator_frame(data: bytes | bytearray, *, dbc_path: str | Path | Non
 
 @dataclass(frozen=True)
 class EcuStatus:
-    """EcuStatus: active mode, per-corner fault and force-saturation flags (FL, FR, RL, RR)."""
+    """EcuStatus: mode and why, per-corner flags and states (FL, FR, RL, RR), security state.
+
+    The per-corner names are the DBC's value-table names: ``e2e_status`` from :data:`E2E_STATUSES`,
+    ``degrade`` from :data:`DEGRADE_REASONS`; ``tester_verdict`` from :data:`TESTER_VERDICTS`,
+    ``mode_reason`` from :data:`MODE_REASONS`.
+    """
 
     mode: Mode | int  # an int only if the ECU sent the undefined raw value 3
     corner_fault: tuple[bool, bool, bool, bool]
@@ -604,6 +625,27 @@ class EcuStatus:
     cycle_counter: int
     counter: int
     crc_ok: bool
+    masquerade: bool = False
+    development_key: bool = False
+    mode_reason: str = "POWER_ON"
+    adaptation_reset: bool = False
+    tester_verdict: str = "NONE"
+    e2e_status: tuple[str, str, str, str] = ("VALID",) * 4
+    degrade: tuple[str, str, str, str] = ("NONE",) * 4
+    ramp: tuple[bool, bool, bool, bool] = (False,) * 4
+    freshness_latest: int = 0
+    tester_lockout: bool = False
+    key_missing: bool = False
+
+
+def _index(table: tuple[str, ...], name: str, what: str) -> int:
+    if name not in table:
+        raise CanContractError(f"{what}: {name!r} is not one of {', '.join(table)}")
+    return table.index(name)
+
+
+def _name(table: tuple[str, ...], raw: int) -> str:
+    return table[raw] if 0 <= raw < len(table) else f"UNDEFINED_{raw}"
 
 
 def encode_ecu_status(
@@ -613,30 +655,64 @@ def encode_ecu_status(
     cycle_counter: int,
     counter: int,
     *,
+    masquerade: bool = False,
+    development_key: bool = False,
+    mode_reason: str = "POWER_ON",
+    adaptation_reset: bool = False,
+    tester_verdict: str = "NONE",
+    e2e_status: Sequence[str] = ("VALID",) * 4,
+    degrade: Sequence[str] = ("NONE",) * 4,
+    ramp: Sequence[bool] = (False,) * 4,
+    freshness_latest: int = 0,
+    tester_lockout: bool = False,
+    key_missing: bool = False,
     dbc_path: str | Path | None = None,
 ) -> EncodedFrame:
-    """The EcuStatus frame (cycle_counter: control steps since start, 0..2^32-1)."""
+    """The EcuStatus frame (cycle_counter: control steps since start, 0..2^32-1); fields as :class:`EcuStatus`."""
     if not isinstance(cycle_counter, int) or not 0 <= cycle_counter < 1 << 32:
         raise CanContractError(f"cycle_counter {cycle_counter!r} is not an int in 0..2^32-1")
-    values: dict[str, float] = {"Mode": _mode(mode, "mode").value, "CycleCounter": cycle_counter}
-    for c, fault, sat in zip(CORNERS, _four(corner_fault, "corner_fault"), _four(force_saturated, "force_saturated"),
-                             strict=True):
+    if not isinstance(freshness_latest, int) or not 0 <= freshness_latest < 1 << 24:
+        raise CanContractError(f"freshness_latest {freshness_latest!r} is not an int in 0..2^24-1")
+    values: dict[str, float] = {
+        "Mode": _mode(mode, "mode").value, "CycleCounter": cycle_counter,
+        "Masquerade": _flag(masquerade, "masquerade"), "DevelopmentKey": _flag(development_key, "development_key"),
+        "ModeReason": _index(MODE_REASONS, mode_reason, "mode_reason"),
+        "AdaptationReset": _flag(adaptation_reset, "adaptation_reset"),
+        "TesterVerdict": _index(TESTER_VERDICTS, tester_verdict, "tester_verdict"),
+        "FreshnessLatest": freshness_latest, "TesterLockout": _flag(tester_lockout, "tester_lockout"),
+        "KeyMissing": _flag(key_missing, "key_missing"),
+    }  # fmt: skip
+    rows = zip(CORNERS, _four(corner_fault, "corner_fault"), _four(force_saturated, "force_saturated"),
+               _four(e2e_status, "e2e_status"), _four(degrade, "degrade"), _four(ramp, "ramp"), strict=True)  # fmt: skip
+    for c, fault, sat, e2e, why, on_ramp in rows:
         values[f"CornerFault{c}"] = _flag(fault, f"corner_fault {c}")
         values[f"ForceSat{c}"] = _flag(sat, f"force_saturated {c}")
+        values[f"E2eStatus{c}"] = _index(E2E_STATUSES, e2e, f"e2e_status {c}")
+        values[f"Degrade{c}"] = _index(DEGRADE_REASONS, why, f"degrade {c}")
+        values[f"Ramp{c}"] = _flag(on_ramp, f"ramp {c}")
     return encode_frame(STATUS_MESSAGE, values, counter, dbc_path=dbc_path)
 
 
 def decode_ecu_status(data: bytes | bytearray, *, dbc_path: str | Path | None = None) -> EcuStatus:
     """Decode an EcuStatus payload."""
     f = decode_frame(STATUS_MESSAGE, data, dbc_path=dbc_path)
-    raw_mode = f.raw["Mode"]
+    r = f.raw
+    raw_mode = r["Mode"]
     mode: Mode | int = Mode(raw_mode) if raw_mode in Mode._value2member_map_ else raw_mode
     return EcuStatus(
         mode,
-        tuple(bool(f.raw[f"CornerFault{c}"]) for c in CORNERS),  # type: ignore[arg-type]
-        tuple(bool(f.raw[f"ForceSat{c}"]) for c in CORNERS),  # type: ignore[arg-type]
-        f.raw["CycleCounter"], f.counter, f.crc_ok,
-    )
+        tuple(bool(r[f"CornerFault{c}"]) for c in CORNERS),  # type: ignore[arg-type]
+        tuple(bool(r[f"ForceSat{c}"]) for c in CORNERS),  # type: ignore[arg-type]
+        r["CycleCounter"], f.counter, f.crc_ok,
+        masquerade=bool(r["Masquerade"]), development_key=bool(r["DevelopmentKey"]),
+        mode_reason=_name(MODE_REASONS, r["ModeReason"]), adaptation_reset=bool(r["AdaptationReset"]),
+        tester_verdict=_name(TESTER_VERDICTS, r["TesterVerdict"]),
+        e2e_status=tuple(_name(E2E_STATUSES, r[f"E2eStatus{c}"]) for c in CORNERS),  # type: ignore[arg-type]
+        degrade=tuple(_name(DEGRADE_REASONS, r[f"Degrade{c}"]) for c in CORNERS),  # type: ignore[arg-type]
+        ramp=tuple(bool(r[f"Ramp{c}"]) for c in CORNERS),  # type: ignore[arg-type]
+        freshness_latest=r["FreshnessLatest"], tester_lockout=bool(r["TesterLockout"]),
+        key_missing=bool(r["KeyMissing"]),
+    )  # fmt: skip
 
 
 @dataclass(frozen=True)
@@ -673,30 +749,72 @@ def decode_rho_hat(
     return CornerEstimates(values, f.counter, f.crc_ok, f.out_of_range)  # type: ignore[arg-type]
 
 
+def tester_secoc_bits(*, dbc_path: str | Path | None = None) -> tuple[int, int]:
+    """(MAC bits, freshness bits) of TesterCmd: the lengths of its Mac and Freshness signals in the DBC."""
+    p = _message(TESTER_MESSAGE, dbc_path)
+    return p.signals["Mac"].signal.length, p.signals["Freshness"].signal.length
+
+
 @dataclass(frozen=True)
 class TesterCommand:
-    """TesterCmd: requested mode (None = keep) and adaptation reset."""
+    """TesterCmd: requested mode (None = keep), adaptation reset, and the SecOC fields as received."""
 
     mode: Mode | None
     reset_adaptation: bool
     counter: int
     crc_ok: bool
+    freshness: int = 0  # the truncated freshness field
+    tag: bytes = b""  # the truncated MAC, most significant byte first
 
 
 def encode_tester_command(
-    mode: Mode | None, reset_adaptation: bool, counter: int, *, dbc_path: str | Path | None = None
+    mode: Mode | None,
+    reset_adaptation: bool,
+    counter: int,
+    freshness: int,
+    *,
+    key: bytes = secoc.DEVELOPMENT_KEY,
+    dbc_path: str | Path | None = None,
 ) -> EncodedFrame:
-    """The TesterCmd frame; ``mode=None`` sends KEEP (mode unchanged)."""
-    values = {
+    """The authenticated TesterCmd frame; ``mode=None`` sends KEEP (mode unchanged).
+
+    ``freshness`` is the full 64-bit value (its low bits go into the frame); the MAC is AES-CMAC under
+    ``key`` over data ID 0x200, payload bytes 1..7 and the freshness (docs/security.md), and the CRC,
+    computed last, covers all 16 bytes.
+    """
+    mac_bits, fv_bits = tester_secoc_bits(dbc_path=dbc_path)
+    if not isinstance(freshness, int) or isinstance(freshness, bool) or not 0 <= freshness <= secoc.FRESHNESS_MAX:
+        raise CanContractError(f"freshness {freshness!r} is not an int in 0..2^64-1")
+    values: dict[str, float] = {
         "ModeRequest": MODE_REQUEST_KEEP if mode is None else _mode(mode, "mode").value,
         "ResetAdaptation": _flag(reset_adaptation, "reset_adaptation"),
+        "Freshness": freshness & ((1 << fv_bits) - 1),
+        "Mac": 0,
     }
+    unsigned = encode_frame(TESTER_MESSAGE, values, counter, dbc_path=dbc_path)
+    full = secoc.mac(key, secoc.data_id(unsigned.arbitration_id), unsigned.data[TESTER_AUTH_PAYLOAD], freshness)
+    values["Mac"] = int.from_bytes(secoc.truncated_tag(full, mac_bits), "little")
     return encode_frame(TESTER_MESSAGE, values, counter, dbc_path=dbc_path)
 
 
 def decode_tester_command(data: bytes | bytearray, *, dbc_path: str | Path | None = None) -> TesterCommand:
-    """Decode a TesterCmd payload."""
+    """Decode a TesterCmd payload (the MAC is not verified here: that takes the key, see :mod:`frac.secoc`)."""
     f = decode_frame(TESTER_MESSAGE, data, dbc_path=dbc_path)
+    mac_bits, _ = tester_secoc_bits(dbc_path=dbc_path)
     raw_mode = f.raw["ModeRequest"]
     mode = None if raw_mode == MODE_REQUEST_KEEP else Mode(raw_mode)
-    return TesterCommand(mode, bool(f.raw["ResetAdaptation"]), f.counter, f.crc_ok)
+    tag = f.raw["Mac"].to_bytes((mac_bits + 7) // 8, "little")
+    return TesterCommand(mode, bool(f.raw["ResetAdaptation"]), f.counter, f.crc_ok, f.raw["Freshness"], tag)
+
+
+def encode_test_clock(time_us: int, counter: int, *, dbc_path: str | Path | None = None) -> EncodedFrame:
+    """TEST ONLY: the TestClock frame that runs one control step of a virtual-clock ECU at ``time_us`` (mod 2^32)."""
+    if not isinstance(time_us, int) or isinstance(time_us, bool) or time_us < 0:
+        raise CanContractError(f"time_us {time_us!r} is not an int >= 0")
+    return encode_frame(TEST_CLOCK_MESSAGE, {"TimeUs": time_us & 0xFFFFFFFF}, counter, dbc_path=dbc_path)
+
+
+def decode_test_clock(data: bytes | bytearray, *, dbc_path: str | Path | None = None) -> tuple[int, bool]:
+    """(TimeUs, crc_ok) of a TestClock payload."""
+    f = decode_frame(TEST_CLOCK_MESSAGE, data, dbc_path=dbc_path)
+    return f.raw["TimeUs"], f.crc_ok

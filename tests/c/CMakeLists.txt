@@ -114,7 +114,7 @@ if(NOT CMAKE_CROSSCOMPILING)
     add_test(NAME test_law_mul16 COMMAND test_law_mul16)
 
     # test_app: the ECU application (firmware/src/frac_app.c) on the real law.
-    frac_add_cmocka_test(test_app SOURCES test_app.c)
+    frac_add_cmocka_test(test_app SOURCES test_app.c ${FRAC_DEV_KEY_SOURCES})
     target_include_directories(test_app PRIVATE ${PROJECT_SOURCE_DIR}/tests/vectors)
 
     frac_add_cmocka_test(test_crypto SOURCES test_crypto.c)  # AES-128, AES-CMAC: FIPS-197, SP 800-38A, RFC 4493

@@ -5,7 +5,8 @@
  * from dbc/frac.dbc with cantools (the same data as codec_vectors.json). For
  * every frame the ECU receives, the bytes are unpacked here and each raw integer
  * must equal cantools' value; for every frame the ECU sends, the raw values are
- * packed and sealed here and all 8 bytes must equal cantools' bytes.
+ * packed and sealed here and all bytes (8, or 16 for TesterCmd/EcuStatus) must equal
+ * cantools' bytes.
  */
 #include <inttypes.h>
 #include <setjmp.h>
@@ -21,6 +22,7 @@
 #include "frac_e2e.h"
 
 #define FRAME_BYTES 8u
+#define MAX_BYTES FRAC_VEC_MAX_BYTES
 
 /* ------------------------------------------------------------ CRC known answers */
 
@@ -104,11 +106,15 @@ static void test_crc8h2f_autosar_examples(void **state)
 
 static const char *const k_sensor_names[] = { "Crc", "Counter", "SensorFault", "Deflection", "DeflectionRate",
                                               "Velocity" };
-static const char *const k_tester_names[] = { "Crc", "Counter", "ModeRequest", "ResetAdaptation" };
+static const char *const k_tester_names[] = { "Crc", "Counter", "ModeRequest", "ResetAdaptation", "Freshness", "Mac" };
+static const char *const k_clock_names[] = { "Crc", "Counter", "TimeUs" };
 static const char *const k_actuator_names[] = { "Crc", "Counter", "ForceFL", "ForceFR", "ForceRL", "ForceRR" };
-static const char *const k_status_names[] = { "Crc", "Counter", "Mode", "CornerFaultFL", "CornerFaultFR",
-                                              "CornerFaultRL", "CornerFaultRR", "ForceSatFL", "ForceSatFR",
-                                              "ForceSatRL", "ForceSatRR", "CycleCounter" };
+static const char *const k_status_names[] = {
+    "Crc", "Counter", "Mode", "Masquerade", "DevelopmentKey", "CornerFaultFL", "CornerFaultFR", "CornerFaultRL",
+    "CornerFaultRR", "ForceSatFL", "ForceSatFR", "ForceSatRL", "ForceSatRR", "CycleCounter", "ModeReason",
+    "AdaptationReset", "TesterVerdict", "E2eStatusFL", "DegradeFL", "RampFL", "E2eStatusFR", "DegradeFR", "RampFR",
+    "E2eStatusRL", "DegradeRL", "RampRL", "E2eStatusRR", "DegradeRR", "RampRR", "FreshnessLatest", "TesterLockout",
+    "KeyMissing" };
 static const char *const k_rho_names[] = { "Crc", "Counter", "RhoHatFL", "RhoHatFR", "RhoHatRL", "RhoHatRR" };
 static const char *const k_rho_d_names[] = { "Crc", "Counter", "RhoHatDFL", "RhoHatDFR", "RhoHatDRL", "RhoHatDRR" };
 
@@ -139,13 +145,24 @@ static const char *const *unpack_rx(const frac_codec_vector *v, int64_t out[], s
     case FRAC_CAN_SENSOR_RR_FRAME_ID: UNPACK_SENSOR(rr, v, out); *n = 6u; return k_sensor_names;
     case FRAC_CAN_TESTER_CMD_FRAME_ID: {
         struct frac_can_tester_cmd_t m;
-        assert_int_equal(frac_can_tester_cmd_unpack(&m, v->data, FRAME_BYTES), 0);
+        assert_int_equal(frac_can_tester_cmd_unpack(&m, v->data, FRAC_CAN_TESTER_CMD_LENGTH), 0);
         out[0] = m.crc;
         out[1] = m.counter;
         out[2] = m.mode_request;
         out[3] = m.reset_adaptation;
-        *n = 4u;
+        out[4] = (int64_t)m.freshness;
+        out[5] = (int64_t)m.mac;
+        *n = 6u;
         return k_tester_names;
+    }
+    case FRAC_CAN_TEST_CLOCK_FRAME_ID: {
+        struct frac_can_test_clock_t m;
+        assert_int_equal(frac_can_test_clock_unpack(&m, v->data, FRAC_CAN_TEST_CLOCK_LENGTH), 0);
+        out[0] = m.crc;
+        out[1] = m.counter;
+        out[2] = (int64_t)m.time_us;
+        *n = 3u;
+        return k_clock_names;
     }
     default:
         fail_msg("%s: frame 0x%03" PRIX32 " is not received by the ECU", v->id, v->frame_id);
@@ -154,7 +171,7 @@ static const char *const *unpack_rx(const frac_codec_vector *v, int64_t out[], s
 }
 
 /** Pack a tx vector's raw values with the generated codec (Crc = 0) and seal it. */
-static const char *const *pack_tx(const frac_codec_vector *v, uint8_t out[FRAME_BYTES], size_t *n)
+static const char *const *pack_tx(const frac_codec_vector *v, uint8_t out[MAX_BYTES], size_t *n)
 {
     const int64_t *r = v->raw;
     switch (v->frame_id) {
@@ -176,18 +193,38 @@ static const char *const *pack_tx(const frac_codec_vector *v, uint8_t out[FRAME_
         assert_int_equal(frac_can_ecu_status_init(&m), 0);
         m.counter = (uint8_t)r[1];
         m.mode = (uint8_t)r[2];
-        m.corner_fault_fl = (uint8_t)r[3];
-        m.corner_fault_fr = (uint8_t)r[4];
-        m.corner_fault_rl = (uint8_t)r[5];
-        m.corner_fault_rr = (uint8_t)r[6];
-        m.force_sat_fl = (uint8_t)r[7];
-        m.force_sat_fr = (uint8_t)r[8];
-        m.force_sat_rl = (uint8_t)r[9];
-        m.force_sat_rr = (uint8_t)r[10];
-        m.cycle_counter = (uint32_t)r[11];
-        assert_int_equal(frac_can_ecu_status_pack(out, &m, FRAME_BYTES), (int)FRAME_BYTES);
-        *n = 12u;
-        (void)frac_e2e_seal((uint16_t)v->frame_id, out, FRAME_BYTES);
+        m.masquerade = (uint8_t)r[3];
+        m.development_key = (uint8_t)r[4];
+        m.corner_fault_fl = (uint8_t)r[5];
+        m.corner_fault_fr = (uint8_t)r[6];
+        m.corner_fault_rl = (uint8_t)r[7];
+        m.corner_fault_rr = (uint8_t)r[8];
+        m.force_sat_fl = (uint8_t)r[9];
+        m.force_sat_fr = (uint8_t)r[10];
+        m.force_sat_rl = (uint8_t)r[11];
+        m.force_sat_rr = (uint8_t)r[12];
+        m.cycle_counter = (uint32_t)r[13];
+        m.mode_reason = (uint8_t)r[14];
+        m.adaptation_reset = (uint8_t)r[15];
+        m.tester_verdict = (uint8_t)r[16];
+        m.e2e_status_fl = (uint8_t)r[17];
+        m.degrade_fl = (uint8_t)r[18];
+        m.ramp_fl = (uint8_t)r[19];
+        m.e2e_status_fr = (uint8_t)r[20];
+        m.degrade_fr = (uint8_t)r[21];
+        m.ramp_fr = (uint8_t)r[22];
+        m.e2e_status_rl = (uint8_t)r[23];
+        m.degrade_rl = (uint8_t)r[24];
+        m.ramp_rl = (uint8_t)r[25];
+        m.e2e_status_rr = (uint8_t)r[26];
+        m.degrade_rr = (uint8_t)r[27];
+        m.ramp_rr = (uint8_t)r[28];
+        m.freshness_latest = (uint32_t)r[29];
+        m.tester_lockout = (uint8_t)r[30];
+        m.key_missing = (uint8_t)r[31];
+        assert_int_equal(frac_can_ecu_status_pack(out, &m, FRAC_CAN_ECU_STATUS_LENGTH), (int)FRAC_CAN_ECU_STATUS_LENGTH);
+        *n = 32u;
+        (void)frac_e2e_seal((uint16_t)v->frame_id, out, FRAC_CAN_ECU_STATUS_LENGTH);
         return k_status_names;
     }
     case FRAC_CAN_ECU_RHO_HAT_FRAME_ID: {
@@ -260,7 +297,7 @@ static void test_rx_vectors_unpack_to_cantools_raw(void **state)
         }
         ++checked;
     }
-    assert_true(checked >= 10u);
+    assert_true(checked >= 12u);
 }
 
 static void test_tx_vectors_pack_to_cantools_bytes(void **state)
@@ -270,7 +307,7 @@ static void test_tx_vectors_pack_to_cantools_bytes(void **state)
     (void)state;
     for (i = 0u; i < FRAC_VEC_COUNT; ++i) {
         const frac_codec_vector *v = &k_codec_vectors[i];
-        uint8_t bytes[FRAME_BYTES];
+        uint8_t bytes[MAX_BYTES];
         size_t n = 0u;
         size_t k;
         const char *const *names;
@@ -280,7 +317,7 @@ static void test_tx_vectors_pack_to_cantools_bytes(void **state)
         memset(bytes, 0xA5, sizeof bytes);
         names = pack_tx(v, bytes, &n);
         assert_names(v, names, n);
-        for (k = 0u; k < FRAME_BYTES; ++k) {
+        for (k = 0u; k < v->len; ++k) {
             if (bytes[k] != v->data[k]) {
                 fail_msg("%s: byte %zu packed 0x%02X, cantools 0x%02X", v->id, k, bytes[k], v->data[k]);
             }
@@ -296,7 +333,7 @@ static void test_every_vector_crc_matches_python(void **state)
     (void)state;
     for (i = 0u; i < FRAC_VEC_COUNT; ++i) {
         const frac_codec_vector *v = &k_codec_vectors[i];
-        const uint8_t crc = frac_e2e_frame_crc((uint16_t)v->frame_id, v->data, FRAME_BYTES);
+        const uint8_t crc = frac_e2e_frame_crc((uint16_t)v->frame_id, v->data, v->len);
         if (crc != v->data[0] || (int64_t)crc != v->raw[0]) {
             fail_msg("%s: C CRC 0x%02X, vector byte 0 0x%02X", v->id, crc, v->data[0]);
         }

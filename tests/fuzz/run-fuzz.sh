@@ -31,6 +31,11 @@ PY=python3
 SOURCES=(
     "$HERE/fuzz_app_rx.c"
     "$REPO/firmware/src/frac_app.c"
+    "$REPO/firmware/src/frac_output.c"
+    "$REPO/firmware/src/frac_aes.c"
+    "$REPO/firmware/src/frac_cmac.c"
+    "$REPO/firmware/src/frac_secoc.c"
+    "$REPO/firmware/keys/frac_secoc_dev_key.c"
     "$REPO/firmware/src/frac_law.c"
     "$REPO/firmware/src/frac_fam.c"
     "$REPO/firmware/src/frac_fixed.c"

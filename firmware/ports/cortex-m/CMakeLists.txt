@@ -184,7 +184,8 @@ target_include_directories(frac_cm_vectors PUBLIC suites)
 target_link_libraries(frac_cm_vectors PUBLIC frac_core)
 target_compile_options(frac_cm_vectors PRIVATE ${FRAC_WARNINGS})
 frac_add_test_image(frac_law_vectors SOURCES suites/law_vectors.c LIBS frac_cm_vectors frac_core)
-frac_add_test_image(frac_app_cycle SOURCES suites/app_cycle.c LIBS frac_cm_vectors frac_core)
+frac_add_test_image(frac_app_cycle SOURCES suites/app_cycle.c ${FRAC_ROOT}/firmware/keys/frac_secoc_dev_key.c
+    LIBS frac_cm_vectors frac_core)
 frac_add_test_image(frac_secoc SOURCES suites/secoc.c ${FRAC_ROOT}/firmware/keys/frac_secoc_dev_key.c LIBS frac_core)
 
 # Harness self-tests: exit statuses and fault reporting on target.

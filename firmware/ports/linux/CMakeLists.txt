@@ -12,7 +12,7 @@
 # On a vcan0 (tests/hil/run-vcan.sh --fd -- python3 firmware/ports/linux/smoke_ecu.py --ecu <path>)
 # smoke_ecu.py checks the ECU end to end.
 
-add_executable(frac-ecu frac_ecu_main.c frac_socketcan.c)
+add_executable(frac-ecu frac_ecu_main.c frac_socketcan.c ${FRAC_DEV_KEY_SOURCES})
 target_link_libraries(frac-ecu PRIVATE frac_core)
 target_include_directories(frac-ecu PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
 set_target_properties(frac-ecu PROPERTIES C_STANDARD 99 C_STANDARD_REQUIRED ON C_EXTENSIONS OFF)

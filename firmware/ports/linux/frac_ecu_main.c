@@ -2,11 +2,20 @@
  * @file frac_ecu_main.c
  * @brief frac-ecu: the FRAC ECU application as a Linux process on SocketCAN.
  *
- * All logic is in the portable application (firmware/src/frac_app.c); this
- * file only parses arguments, owns the socket (frac_socketcan.c), reads the
- * monotonic clock, schedules (poll() in lockstep mode, clock_nanosleep with
- * absolute deadlines in --timer mode), reopens a lost interface with backoff
- * and prints the counters on SIGINT/SIGTERM. See docs/ecu.md.
+ * All logic is in the portable application (firmware/src/frac_app.c); this file only parses
+ * arguments, owns the socket (frac_socketcan.c), reads the monotonic clock, schedules, reopens a
+ * lost interface with backoff, keeps the TesterCmd freshness reservation in a file and prints the
+ * counters on SIGINT/SIGTERM. See docs/ecu.md, section 5.
+ *
+ * Production (default): the ECU's own periodic tick. clock_nanosleep-free loop: poll() the socket
+ * until the next absolute deadline (CLOCK_MONOTONIC, 1 ms apart), every frame to
+ * frac_app_on_frame with the kernel's receive time, and at each deadline frac_app_tick. No frame
+ * can make it step faster or slower.
+ *
+ * --test-virtual-clock (TEST ONLY, off by default): the clock is the HIL bench's. Each TestClock
+ * frame (dbc/frac.dbc, ID 0x7F0) runs frac_app_tick at its TimeUs; every other frame is stamped
+ * with the TimeUs of the last one (0 at start). Anyone who can send TestClock then sets the step
+ * rate: never on a vehicle bus.
  */
 #define _POSIX_C_SOURCE 200809L
 
@@ -22,6 +31,8 @@
 #include "frac_app.h"
 #include "frac_calibration.h"
 #include "frac_can.h"
+#include "frac_e2e.h"
+#include "frac_secoc.h"
 #include "frac_socketcan.h"
 
 /* One control step per ActuatorCmd cycle time (1 ms, dbc/frac.dbc). */
@@ -29,6 +40,7 @@
 #define REOPEN_MIN_MS 10LL
 #define REOPEN_MAX_MS 1000LL
 #define EXIT_USAGE 2
+#define MAX_DRAIN 256 /* frames per wake-up: the control loop keeps running under a flood */
 
 static volatile sig_atomic_t g_signal; /* the one piece of global state: set by the handler */
 
@@ -39,44 +51,75 @@ static void on_signal(int sig)
 
 typedef struct {
     const char *channel;
-    int timer;
+    const char *freshness_store;
+    int virtual_clock;
     int quiet;
+    int rcvbuf;
 } options;
 
-/* The port's run-time state: the socket, its reopen schedule, the timer-mode deadline. */
+/* The port's run-time state: the socket, its reopen schedule, the deadline, the virtual clock. */
 typedef struct {
     frac_sc sc;
     int64_t reopen_at;       /* CLOCK_MONOTONIC ns of the next reopen attempt (while sc.fd < 0) */
     int64_t reopen_delay_ms; /* backoff, REOPEN_MIN_MS .. REOPEN_MAX_MS */
-    int64_t deadline;        /* timer mode: absolute deadline of the next step */
+    int64_t deadline;        /* production: absolute deadline of the next step */
     uint64_t deadline_misses;
+    uint32_t virtual_now_us; /* test mode: TimeUs of the last TestClock frame */
+    uint64_t test_clock_frames;
+    uint64_t test_clock_bad;
+    uint64_t freshness_writes;
+    uint64_t freshness_write_failures;
 } ecu_port;
 
 static void usage(FILE *out)
 {
-    fputs("usage: frac-ecu --channel IFACE [--timer] [--quiet]\n"
+    fputs("usage: frac-ecu --channel IFACE [--test-virtual-clock] [--freshness-store FILE] [--rcvbuf BYTES]\n"
+          "                [--quiet]\n"
           "\n"
           "The FRAC active-suspension ECU on a SocketCAN CAN FD interface (dbc/frac.dbc).\n",
           out);
     fprintf(out,
-            "Receives SensorFL..RR (0x%03X..0x%03X) and TesterCmd (0x%03X); sends ActuatorCmd (0x%03X)\n"
-            "every control step (%u ms) and EcuStatus/EcuRhoHat/EcuRhoHatD (0x%03X..0x%03X) every %uth step.\n",
+            "Receives SensorFL..RR (0x%03X..0x%03X) and the authenticated TesterCmd (0x%03X), supervises its own\n"
+            "transmit IDs (masquerade); sends ActuatorCmd (0x%03X) every control step (%u ms) and\n"
+            "EcuStatus/EcuRhoHat/EcuRhoHatD (0x%03X..0x%03X) every %uth step.\n",
             (unsigned)FRAC_CAN_SENSOR_FL_FRAME_ID, (unsigned)FRAC_CAN_SENSOR_RR_FRAME_ID,
             (unsigned)FRAC_CAN_TESTER_CMD_FRAME_ID, (unsigned)FRAC_CAN_ACTUATOR_CMD_FRAME_ID,
             (unsigned)FRAC_CAN_ACTUATOR_CMD_CYCLE_TIME_MS, (unsigned)FRAC_CAN_ECU_STATUS_FRAME_ID,
             (unsigned)FRAC_CAN_ECU_RHO_HAT_D_FRAME_ID, (unsigned)FRAC_APP_STATUS_EVERY);
     fputs("\n"
-          "  --channel IFACE  CAN FD interface (MTU 72), e.g. vcan0 (required)\n"
-          "  --timer          timer-driven: one step per control period (absolute deadlines,\n"
-          "                   CLOCK_MONOTONIC) with the latest samples; default: lockstep, one step per\n"
-          "                   complete set of sensor frames (deterministic for simulations)\n"
-          "  --quiet          print only errors and the counters at exit\n"
-          "  --help           this text\n"
+          "  --channel IFACE          CAN FD interface (MTU 72), e.g. vcan0 (required)\n"
+          "  --test-virtual-clock     TEST ONLY, off by default: run one control step per TestClock frame\n"
+          "                           (0x7F0) of a HIL bench at its TimeUs, instead of the ECU's own 1 ms tick\n"
+          "                           (CLOCK_MONOTONIC deadlines). Deterministic at any simulation speed; lets\n"
+          "                           any node set the step rate: never on a vehicle bus\n"
+          "  --freshness-store FILE   keep the TesterCmd freshness reservation in FILE (written ahead, fsync'd,\n"
+          "                           renamed), so that no command accepted before a restart is accepted again;\n"
+          "                           default: none (a bench; docs/security.md)\n"
+          "  --rcvbuf BYTES           socket receive buffer (SO_RCVBUF; default: the kernel's); small values\n"
+          "                           make queue drops (counted: port.rx_queue_dropped) easy to provoke in tests\n"
+          "  --timer                  accepted for compatibility: the ECU's own tick is the default\n"
+          "  --quiet                  print only errors and the counters at exit\n"
+          "  --help                   this text\n"
           "\n"
-          "SIGINT/SIGTERM: stop, print every counter, exit 0. Exit 2: usage error, or the\n"
-          "interface does not exist / is not CAN FD / the kernel has no SocketCAN.\n"
-          "A lost interface (down, deleted) is reopened with backoff (10 ms .. 1 s).\n",
+          "TesterCmd is verified with the public DEVELOPMENT key (firmware/keys/): this binary is for\n"
+          "benches and HIL tests; EcuStatus.DevelopmentKey says so on the bus.\n"
+          "SIGINT/SIGTERM: stop, print every counter, exit 0. Exit 2: usage error, or the interface\n"
+          "does not exist / is not CAN FD / the kernel has no SocketCAN, or the freshness store is\n"
+          "unreadable. A lost interface (down, deleted) is reopened with backoff (10 ms .. 1 s).\n",
           out);
+}
+
+static int parse_int(const char *text, int *out)
+{
+    char *end = NULL;
+    long v;
+    errno = 0;
+    v = strtol(text, &end, 10);
+    if (errno != 0 || end == text || *end != '\0' || v <= 0 || v > 64L * 1024L * 1024L) {
+        return -1;
+    }
+    *out = (int)v;
+    return 0;
 }
 
 static int parse_args(int argc, char **argv, options *o)
@@ -88,8 +131,17 @@ static int parse_args(int argc, char **argv, options *o)
             o->channel = argv[++i];
         } else if (strncmp(argv[i], "--channel=", 10) == 0) {
             o->channel = argv[i] + 10;
+        } else if (strcmp(argv[i], "--freshness-store") == 0 && i + 1 < argc) {
+            o->freshness_store = argv[++i];
+        } else if (strcmp(argv[i], "--rcvbuf") == 0 && i + 1 < argc) {
+            if (parse_int(argv[++i], &o->rcvbuf) != 0) {
+                fprintf(stderr, "frac-ecu: --rcvbuf wants a positive number of bytes, not '%s'\n", argv[i]);
+                return -1;
+            }
+        } else if (strcmp(argv[i], "--test-virtual-clock") == 0) {
+            o->virtual_clock = 1;
         } else if (strcmp(argv[i], "--timer") == 0) {
-            o->timer = 1;
+            /* the default since the ECU owns its time base */
         } else if (strcmp(argv[i], "--quiet") == 0) {
             o->quiet = 1;
         } else if (strcmp(argv[i], "--help") == 0 || strcmp(argv[i], "-h") == 0) {
@@ -119,17 +171,59 @@ static int64_t mono_ns(void)
 }
 
 /* The app's clock: free-running microseconds, wrapping at 2^32 (frac_port.h). */
-static uint32_t app_now_us(void)
+static uint32_t app_us(int64_t mono_us)
 {
-    return (uint32_t)((uint64_t)mono_ns() / 1000u);
+    return (uint32_t)((uint64_t)mono_us & 0xFFFFFFFFu);
 }
 
-static struct timespec ts_of(int64_t ns)
+/* ---- the TesterCmd freshness reservation in a file (frac_secoc_store.persist) ---------------- */
+
+typedef struct {
+    const char *path;
+    ecu_port *port;
+} freshness_file;
+
+static int freshness_read(const char *path, uint64_t *value)
 {
-    struct timespec ts;
-    ts.tv_sec = (time_t)(ns / 1000000000LL);
-    ts.tv_nsec = (long)(ns % 1000000000LL);
-    return ts;
+    FILE *f = fopen(path, "r");
+    unsigned long long v = 0u;
+    int ok;
+    if (f == NULL) {
+        return (errno == ENOENT) ? 0 : -1; /* no file yet: a fresh key, 0 */
+    }
+    ok = fscanf(f, "%llu", &v) == 1;
+    (void)fclose(f);
+    if (!ok) {
+        return -1;
+    }
+    *value = (uint64_t)v;
+    return 0;
+}
+
+/* Write-ahead: the new reservation in PATH.tmp, flushed, then renamed over PATH (atomic on POSIX). */
+static int freshness_persist(void *ctx, uint64_t reserved)
+{
+    freshness_file *ff = (freshness_file *)ctx;
+    char tmp[4096];
+    FILE *f;
+    int ok;
+    if (snprintf(tmp, sizeof tmp, "%s.tmp", ff->path) >= (int)sizeof tmp) {
+        ++ff->port->freshness_write_failures;
+        return -1;
+    }
+    f = fopen(tmp, "w");
+    if (f == NULL) {
+        ++ff->port->freshness_write_failures;
+        return -1;
+    }
+    ok = fprintf(f, "%llu\n", (unsigned long long)reserved) > 0 && fflush(f) == 0;
+    ok = (fclose(f) == 0) && ok && rename(tmp, ff->path) == 0;
+    if (!ok) {
+        ++ff->port->freshness_write_failures;
+        return -1;
+    }
+    ++ff->port->freshness_writes;
+    return 0;
 }
 
 /* Every counter, one "frac-ecu: app.NAME=VALUE" / "port.NAME=VALUE" line each (the harness parses them). */
@@ -137,35 +231,67 @@ static void print_counters(const frac_app *app, const ecu_port *port)
 {
     const frac_app_counters *c = frac_app_get_counters(app);
     const frac_sc_counters *p = &port->sc.counters;
-#define PRINT_APP_COUNTER(name, meaning) printf("frac-ecu: app.%s=%" PRIu32 "\n", #name, c->name);
+#define PRINT_APP_COUNTER(name, rejection, meaning) printf("frac-ecu: app.%s=%" PRIu32 "\n", #name, c->name);
 #define PRINT_PORT_COUNTER(name, meaning) printf("frac-ecu: port.%s=%" PRIu64 "\n", #name, p->name);
     FRAC_APP_COUNTERS(PRINT_APP_COUNTER)
     printf("frac-ecu: app.cycle_counter=%" PRIu32 "\n", frac_app_cycle_counter(app));
+    printf("frac-ecu: app.tester_freshness=%" PRIu64 "\n", frac_app_tester_freshness(app));
     FRAC_SC_COUNTERS(PRINT_PORT_COUNTER)
     printf("frac-ecu: port.deadline_misses=%" PRIu64 "\n", port->deadline_misses);
+    printf("frac-ecu: port.test_clock_frames=%" PRIu64 "\n", port->test_clock_frames);
+    printf("frac-ecu: port.test_clock_bad=%" PRIu64 "\n", port->test_clock_bad);
+    printf("frac-ecu: port.freshness_writes=%" PRIu64 "\n", port->freshness_writes);
+    printf("frac-ecu: port.freshness_write_failures=%" PRIu64 "\n", port->freshness_write_failures);
 #undef PRINT_APP_COUNTER
 #undef PRINT_PORT_COUNTER
     fflush(stdout);
 }
 
-/* Read every pending frame into the app. */
-static void drain(frac_app *app, frac_sc *sc)
+/* Test mode: a TestClock frame runs one step at its TimeUs. Returns 1 if the frame was one. */
+static int handle_test_clock(frac_app *app, ecu_port *port, const frac_can_frame *f)
+{
+    struct frac_can_test_clock_t m;
+    if (f->id != FRAC_CAN_TEST_CLOCK_FRAME_ID || (f->flags & (FRAC_CAN_FLAG_EXT | FRAC_CAN_FLAG_ERR |
+                                                              FRAC_CAN_FLAG_RTR)) != 0u) {
+        return 0;
+    }
+    if ((f->flags & FRAC_CAN_FLAG_FD) == 0u || f->len != FRAC_CAN_TEST_CLOCK_LENGTH ||
+        frac_e2e_frame_crc((uint16_t)f->id, f->data, f->len) != f->data[0] ||
+        frac_can_test_clock_unpack(&m, f->data, f->len) != 0) {
+        ++port->test_clock_bad;
+        return 1;
+    }
+    ++port->test_clock_frames;
+    port->virtual_now_us = m.time_us;
+    (void)frac_app_tick(app, m.time_us);
+    return 1;
+}
+
+/* Read every pending frame (bounded) into the app. */
+static void drain(frac_app *app, ecu_port *port, int virtual_clock)
 {
     int burst;
-    for (burst = 0; burst < 256; ++burst) { /* bounded: the control loop keeps running under a flood */
+    for (burst = 0; burst < MAX_DRAIN; ++burst) {
         frac_can_frame f;
-        const frac_sc_result r = frac_sc_read(sc, &f);
-        if (r == FRAC_SC_OK) {
-            frac_app_on_frame(app, &f, app_now_us());
-        } else if (r == FRAC_SC_BAD_SIZE) {
+        int64_t rx_us = 0;
+        const frac_sc_result r = frac_sc_read(&port->sc, &f, &rx_us);
+        if (r == FRAC_SC_BAD_SIZE) {
             continue;
-        } else {
+        }
+        if (r != FRAC_SC_OK) {
             return;
+        }
+        if (virtual_clock) {
+            if (!handle_test_clock(app, port, &f)) {
+                frac_app_on_frame(app, &f, port->virtual_now_us);
+            }
+        } else {
+            frac_app_on_frame(app, &f, app_us(rx_us));
         }
     }
 }
 
-/* SIGINT/SIGTERM set g_signal; no SA_RESTART, so poll/clock_nanosleep return EINTR. */
+/* SIGINT/SIGTERM set g_signal; no SA_RESTART, so poll returns EINTR. */
 static void install_signal_handlers(void)
 {
     struct sigaction sa;
@@ -178,20 +304,30 @@ static void install_signal_handlers(void)
 }
 
 /* First open of the interface: 0, or EXIT_USAGE for the errors no retry can fix (others: retry later). */
-static int open_interface(ecu_port *port, const char *channel)
+static int open_interface(ecu_port *port, const options *opt)
 {
+    uint32_t ids[FRAC_SC_MAX_FILTERS];
+    uint32_t n = 0u;
     frac_sc_result r;
-    frac_sc_init(&port->sc, channel);
+    while (n < FRAC_APP_RX_MESSAGES && n < FRAC_SC_MAX_FILTERS) {
+        ids[n] = frac_app_rx_id(n); /* the application's rx table: one source for the filters */
+        ++n;
+    }
+    if (opt->virtual_clock && n < FRAC_SC_MAX_FILTERS) {
+        ids[n++] = FRAC_CAN_TEST_CLOCK_FRAME_ID;
+    }
+    frac_sc_init(&port->sc, opt->channel, ids, n);
+    port->sc.rcvbuf = opt->rcvbuf;
     port->reopen_at = 0;
     port->reopen_delay_ms = REOPEN_MIN_MS;
     port->deadline_misses = 0u;
     r = frac_sc_open(&port->sc);
     if (r == FRAC_SC_NO_INTERFACE || r == FRAC_SC_NOT_FD || r == FRAC_SC_NO_SOCKETCAN) {
-        fprintf(stderr, "frac-ecu: %s: %s\n", channel, frac_sc_describe(r));
+        fprintf(stderr, "frac-ecu: %s: %s\n", opt->channel, frac_sc_describe(r));
         return EXIT_USAGE;
     }
     if (r != FRAC_SC_OK) {
-        fprintf(stderr, "frac-ecu: %s: %s (%s); retrying\n", channel, frac_sc_describe(r),
+        fprintf(stderr, "frac-ecu: %s: %s (%s); retrying\n", opt->channel, frac_sc_describe(r),
                 strerror(port->sc.last_errno));
         port->reopen_at = mono_ns() + REOPEN_MIN_MS * 1000000LL;
     }
@@ -227,52 +363,62 @@ static void supervise_link(ecu_port *port, const options *opt)
     }
 }
 
-/* Lockstep: wake on a frame, or after one control period for the timeouts. */
-static void lockstep_iteration(frac_app *app, ecu_port *port)
+/* Wait for frames until `until_ns` (or a signal); read them. */
+static void wait_and_drain(frac_app *app, ecu_port *port, int64_t until_ns, int virtual_clock)
 {
     frac_sc *sc = &port->sc;
-    if (sc->fd >= 0) {
+    const int64_t left_ns = until_ns - mono_ns();
+    const int timeout_ms = (left_ns <= 0) ? 0 : (int)((left_ns + 999999LL) / 1000000LL);
+    if (sc->fd < 0) {
+        if (left_ns > 0) {
+            struct timespec ts;
+            ts.tv_sec = (time_t)(left_ns / 1000000000LL);
+            ts.tv_nsec = (long)(left_ns % 1000000000LL);
+            (void)nanosleep(&ts, NULL);
+        }
+        return;
+    }
+    {
         struct pollfd pfd;
         pfd.fd = sc->fd;
         pfd.events = POLLIN;
         pfd.revents = 0;
-        if (poll(&pfd, 1, (int)(CONTROL_PERIOD_NS / 1000000LL)) > 0) {
+        if (poll(&pfd, 1, timeout_ms) > 0) {
             if (pfd.revents & (POLLERR | POLLHUP | POLLNVAL)) {
                 frac_can_frame f;
-                (void)frac_sc_read(sc, &f); /* collects the socket error (ENETDOWN) */
+                (void)frac_sc_read(sc, &f, NULL); /* collects the socket error (ENETDOWN) */
                 if (!sc->link_lost && (pfd.revents & (POLLHUP | POLLNVAL))) {
                     sc->link_lost = 1;
                     sc->link_errno = 0;
                     ++sc->counters.link_lost;
                 }
             }
-            drain(app, sc);
+            drain(app, port, virtual_clock);
         }
-    } else {
-        const struct timespec period = ts_of(CONTROL_PERIOD_NS);
-        (void)nanosleep(&period, NULL);
     }
-    frac_app_poll(app, app_now_us());
 }
 
-/* Timer mode: sleep to the absolute deadline, take the frames, one step; a whole period late re-anchors. */
-static void timer_iteration(frac_app *app, ecu_port *port)
+/* Production: frames as they come until the deadline, then the step; a whole period late re-anchors. */
+static void production_iteration(frac_app *app, ecu_port *port)
 {
-    const struct timespec ts = ts_of(port->deadline);
     int64_t now;
-    if (clock_nanosleep(CLOCK_MONOTONIC, TIMER_ABSTIME, &ts, NULL) == EINTR) {
-        return; /* signal: the loop condition decides */
-    }
-    if (port->sc.fd >= 0) {
-        drain(app, &port->sc);
-    }
-    (void)frac_app_tick(app, app_now_us());
-    port->deadline += CONTROL_PERIOD_NS;
+    wait_and_drain(app, port, port->deadline, 0);
     now = mono_ns();
+    if (now < port->deadline) {
+        return; /* woke for frames (or a signal): not yet time for the step */
+    }
+    (void)frac_app_tick(app, app_us(now / 1000));
+    port->deadline += CONTROL_PERIOD_NS;
     if (now > port->deadline) {
         ++port->deadline_misses;
         port->deadline = now + CONTROL_PERIOD_NS;
     }
+}
+
+/* Test mode: frames and TestClock steps as they come; timeouts run on the virtual clock only. */
+static void virtual_clock_iteration(frac_app *app, ecu_port *port)
+{
+    wait_and_drain(app, port, mono_ns() + 100LL * 1000000LL, 1);
 }
 
 int main(int argc, char **argv)
@@ -281,6 +427,8 @@ int main(int argc, char **argv)
     static ecu_port port;
     options opt;
     frac_port app_port;
+    frac_app_security security;
+    freshness_file store_file;
     const int64_t t_start = mono_ns();
     int rc;
 
@@ -289,19 +437,35 @@ int main(int argc, char **argv)
     }
     setvbuf(stdout, NULL, _IOLBF, 0);
     install_signal_handlers();
-    rc = open_interface(&port, opt.channel);
+    memset(&security, 0, sizeof security);
+    security.key_slot = &frac_secoc_dev_key;
+    security.allow_development_key = true;
+    if (opt.freshness_store != NULL) {
+        if (freshness_read(opt.freshness_store, &security.restored_freshness) != 0) {
+            fprintf(stderr, "frac-ecu: %s: cannot read the freshness store (%s)\n", opt.freshness_store,
+                    strerror(errno ? errno : EINVAL));
+            return EXIT_USAGE;
+        }
+        store_file.path = opt.freshness_store;
+        store_file.port = &port;
+        security.store.ctx = &store_file;
+        security.store.persist = freshness_persist;
+    }
+    rc = open_interface(&port, &opt);
     if (rc != 0) {
         return rc;
     }
     app_port.ctx = &port.sc;
     app_port.send = frac_sc_send;
-    if (!frac_app_init(&app, &frac_default_params, &app_port, opt.timer ? FRAC_APP_TIMER : FRAC_APP_LOCKSTEP)) {
+    if (!frac_app_init(&app, &frac_default_params, &app_port, &security)) {
         fputs("frac-ecu: the control law refused the default calibration\n", stderr);
         return 1;
     }
     if (!opt.quiet) {
-        fprintf(stderr, "frac-ecu: %s, %s mode, law FRAC_FUZZY; rx 0x%03X..0x%03X, 0x%03X; SIGTERM to stop\n",
-                opt.channel, opt.timer ? "timer (one step per period)" : "lockstep",
+        fprintf(stderr, "frac-ecu: %s, %s mode, law FRAC_FUZZY; rx 0x%03X..0x%03X, 0x%03X; DEVELOPMENT key; "
+                        "SIGTERM to stop\n",
+                opt.channel, opt.virtual_clock ? "TEST virtual-clock (one step per TestClock frame)"
+                                               : "timer (own 1 ms tick)",
                 (unsigned)FRAC_CAN_SENSOR_FL_FRAME_ID, (unsigned)FRAC_CAN_SENSOR_RR_FRAME_ID,
                 (unsigned)FRAC_CAN_TESTER_CMD_FRAME_ID);
     }
@@ -309,10 +473,10 @@ int main(int argc, char **argv)
     port.deadline = mono_ns() + CONTROL_PERIOD_NS;
     while (g_signal == 0) {
         supervise_link(&port, &opt);
-        if (opt.timer) {
-            timer_iteration(&app, &port);
+        if (opt.virtual_clock) {
+            virtual_clock_iteration(&app, &port);
         } else {
-            lockstep_iteration(&app, &port);
+            production_iteration(&app, &port);
         }
     }
 

@@ -2,7 +2,7 @@
  * @file frac_socketcan.c
  * @brief SocketCAN raw socket for frac-ecu (see frac_socketcan.h).
  */
-#define _DEFAULT_SOURCE /* struct ifreq, IFNAMSIZ */
+#define _DEFAULT_SOURCE /* struct ifreq, IFNAMSIZ, SO_TIMESTAMP, SO_RXQ_OVFL */
 
 #include "frac_socketcan.h"
 
@@ -12,6 +12,8 @@
 #include <string.h>
 #include <sys/ioctl.h>
 #include <sys/socket.h>
+#include <sys/time.h>
+#include <time.h>
 #include <unistd.h>
 
 #include <linux/can.h>
@@ -20,11 +22,34 @@
 
 #include "frac_can.h"
 
-void frac_sc_init(frac_sc *sc, const char *ifname)
+#ifndef SO_RXQ_OVFL
+#define SO_RXQ_OVFL 40 /* Linux >= 2.6.33 */
+#endif
+
+void frac_sc_init(frac_sc *sc, const char *ifname, const uint32_t *ids, uint32_t n)
 {
+    uint32_t i;
     memset(sc, 0, sizeof *sc);
     sc->fd = -1;
     strncpy(sc->ifname, ifname, IFNAMSIZ - 1); /* rest of ifname[] stays 0 */
+    for (i = 0u; i < n && i < FRAC_SC_MAX_FILTERS; ++i) {
+        sc->filter_ids[i] = ids[i] & CAN_SFF_MASK;
+    }
+    sc->n_filters = i;
+}
+
+static int64_t mono_us(void)
+{
+    struct timespec ts;
+    (void)clock_gettime(CLOCK_MONOTONIC, &ts);
+    return (int64_t)ts.tv_sec * 1000000LL + ts.tv_nsec / 1000;
+}
+
+static int64_t real_us(void)
+{
+    struct timespec ts;
+    (void)clock_gettime(CLOCK_REALTIME, &ts);
+    return (int64_t)ts.tv_sec * 1000000LL + ts.tv_nsec / 1000;
 }
 
 void frac_sc_close(frac_sc *sc)
@@ -46,14 +71,12 @@ static frac_sc_result fail(frac_sc *sc, int fd, frac_sc_result r)
 
 frac_sc_result frac_sc_open(frac_sc *sc)
 {
-    /* The ECU's receive IDs: the four sensors (0x110..0x113 = 0x110 under mask 0x7FC)
-     * and TesterCmd. CAN_EFF_FLAG in the mask keeps 29-bit frames out; CAN_RTR_FLAG is
-     * not in the mask, so remote frames pass and are counted by the app. */
-    const struct can_filter filters[2] = {
-        { FRAC_CAN_SENSOR_FL_FRAME_ID, CAN_EFF_FLAG | 0x7FCu },
-        { FRAC_CAN_TESTER_CMD_FRAME_ID, CAN_EFF_FLAG | CAN_SFF_MASK },
-    };
+    /* One exact filter per receive ID (the application's rx table, and TestClock in test mode).
+     * CAN_EFF_FLAG in the mask keeps 29-bit frames out; CAN_RTR_FLAG is not in the mask, so remote
+     * frames pass and are counted by the app. */
+    struct can_filter filters[FRAC_SC_MAX_FILTERS];
     const int on = 1;
+    uint32_t i;
     const can_err_mask_t err_mask = CAN_ERR_MASK;
     struct sockaddr_can addr;
     struct ifreq ifr;
@@ -61,6 +84,10 @@ frac_sc_result frac_sc_open(frac_sc *sc)
     int fd;
 
     frac_sc_close(sc);
+    for (i = 0u; i < sc->n_filters; ++i) {
+        filters[i].can_id = sc->filter_ids[i];
+        filters[i].can_mask = CAN_EFF_FLAG | CAN_SFF_MASK;
+    }
     ifindex = if_nametoindex(sc->ifname);
     if (ifindex == 0u) {
         sc->last_errno = errno;
@@ -87,8 +114,13 @@ frac_sc_result frac_sc_open(frac_sc *sc)
         return fail(sc, fd, FRAC_SC_DOWN);
     }
     if (setsockopt(fd, SOL_CAN_RAW, CAN_RAW_FD_FRAMES, &on, sizeof on) < 0 ||
-        setsockopt(fd, SOL_CAN_RAW, CAN_RAW_FILTER, filters, sizeof filters) < 0 ||
-        setsockopt(fd, SOL_CAN_RAW, CAN_RAW_ERR_FILTER, &err_mask, sizeof err_mask) < 0) {
+        setsockopt(fd, SOL_CAN_RAW, CAN_RAW_FILTER, filters, (socklen_t)(sc->n_filters * sizeof filters[0])) < 0 ||
+        setsockopt(fd, SOL_CAN_RAW, CAN_RAW_ERR_FILTER, &err_mask, sizeof err_mask) < 0 ||
+        setsockopt(fd, SOL_SOCKET, SO_RXQ_OVFL, &on, sizeof on) < 0 ||
+        setsockopt(fd, SOL_SOCKET, SO_TIMESTAMP, &on, sizeof on) < 0) {
+        return fail(sc, fd, FRAC_SC_ERROR);
+    }
+    if (sc->rcvbuf > 0 && setsockopt(fd, SOL_SOCKET, SO_RCVBUF, &sc->rcvbuf, sizeof sc->rcvbuf) < 0) {
         return fail(sc, fd, FRAC_SC_ERROR);
     }
     memset(&addr, 0, sizeof addr);
@@ -103,6 +135,7 @@ frac_sc_result frac_sc_open(frac_sc *sc)
     sc->fd = fd;
     sc->link_lost = 0;
     sc->link_errno = 0;
+    sc->ovfl_last = 0u; /* a new socket counts its drops from 0 */
     return FRAC_SC_OK;
 }
 
@@ -111,15 +144,55 @@ static int is_link_errno(int e)
     return e == ENETDOWN || e == ENODEV || e == ENXIO || e == ENETUNREACH;
 }
 
-frac_sc_result frac_sc_read(frac_sc *sc, frac_can_frame *out)
+/* The kernel's receive time (CLOCK_REALTIME) and queue-drop count of one recvmsg(). */
+static void read_ancillary(frac_sc *sc, struct msghdr *msg, int64_t *rx_time_us)
+{
+    struct cmsghdr *cm;
+    for (cm = CMSG_FIRSTHDR(msg); cm != NULL; cm = CMSG_NXTHDR(msg, cm)) {
+        if (cm->cmsg_level != SOL_SOCKET) {
+            continue;
+        }
+        if (cm->cmsg_type == SO_TIMESTAMP && rx_time_us != NULL) {
+            struct timeval tv;
+            memcpy(&tv, CMSG_DATA(cm), sizeof tv);
+            /* realtime -> monotonic with the offset of this moment (a clock step between the frame's
+             * arrival and this read shifts it; documented in docs/ecu.md) */
+            *rx_time_us = (int64_t)tv.tv_sec * 1000000LL + tv.tv_usec + (mono_us() - real_us());
+            ++sc->counters.rx_kernel_timestamps;
+        } else if (cm->cmsg_type == SO_RXQ_OVFL) {
+            uint32_t dropped;
+            memcpy(&dropped, CMSG_DATA(cm), sizeof dropped);
+            sc->counters.rx_queue_dropped += (uint32_t)(dropped - sc->ovfl_last); /* cumulative, wraps at 2^32 */
+            sc->ovfl_last = dropped;
+        }
+    }
+}
+
+frac_sc_result frac_sc_read(frac_sc *sc, frac_can_frame *out, int64_t *rx_time_us)
 {
     struct canfd_frame cf;
+    struct iovec iov;
+    struct msghdr msg;
+    union {
+        char buf[CMSG_SPACE(sizeof(struct timeval)) + CMSG_SPACE(sizeof(uint32_t))];
+        struct cmsghdr align;
+    } control;
     ssize_t n;
 
     if (sc->fd < 0) {
         return FRAC_SC_DOWN;
     }
-    n = read(sc->fd, &cf, sizeof cf);
+    iov.iov_base = &cf;
+    iov.iov_len = sizeof cf;
+    memset(&msg, 0, sizeof msg);
+    msg.msg_iov = &iov;
+    msg.msg_iovlen = 1;
+    msg.msg_control = control.buf;
+    msg.msg_controllen = sizeof control.buf;
+    if (rx_time_us != NULL) {
+        *rx_time_us = mono_us();
+    }
+    n = recvmsg(sc->fd, &msg, 0);
     if (n < 0) {
         sc->last_errno = errno;
         if (errno == EAGAIN || errno == EWOULDBLOCK || errno == EINTR) {
@@ -135,6 +208,7 @@ frac_sc_result frac_sc_read(frac_sc *sc, frac_can_frame *out)
         }
         return FRAC_SC_ERROR;
     }
+    read_ancillary(sc, &msg, rx_time_us);
     memset(out, 0, sizeof *out);
     if ((size_t)n == CANFD_MTU) {
         out->flags = FRAC_CAN_FLAG_FD;

@@ -13,11 +13,17 @@
  * j = 0 deflection, 1 deflection rate, 2 velocity (DBC raw integers);
  * force_raw[car * 4 + corner] receives the actuator frame's integer newtons,
  * exactly what frac_controller_step gives an ECU for the same frames.
+ *
+ * The output stage of the ECU (frac_output.h: slew limit, ramps on mode change
+ * and adaptation reset) is a batch of its own, frac_sil_output_*_batch, over
+ * one frac_output_state per corner: the frac-fixed controller runs the law and
+ * then the output stage, so that it commands what the ECU commands.
  */
 #include <stddef.h>
 #include <stdint.h>
 
 #include "frac_law.h"
+#include "frac_output.h"
 
 /* ------------------------------------------------------------------------ */
 /* Prototypes (exported; no header: the only client is the ctypes binding)   */
@@ -36,6 +42,9 @@ void frac_sil_inputs_from_raw(const int16_t *raw, size_t n_corners, int32_t *inp
 void frac_sil_fam_batch(const frac_params *params, const int32_t *z, size_t n, int32_t *lambda, int32_t *kd);
 void frac_sil_schedule_batch(const int32_t *x_tilde, const int32_t *x_tilde_dot, size_t n, int32_t sf1, int32_t *z);
 frac_status_t frac_sil_params_check(const frac_params *params);
+void frac_sil_output_init_batch(frac_output_state *states, size_t n_corners);
+void frac_sil_output_ramp_batch(frac_output_state *states, size_t n_corners);
+void frac_sil_output_step_batch(frac_output_state *states, size_t n_corners, const int16_t *target, int16_t *force_raw);
 
 /* ------------------------------------------------------------------------ */
 /* ABI layout                                                                */
@@ -85,6 +94,8 @@ static const frac_abi_entry k_abi[] = {
     ABI_CONST(FRAC_LAW_STATUS_S_LIMITED),
     ABI_CONST(FRAC_LAW_STATUS_BAD_PARAMS),
     ABI_CONST(FRAC_LAW_STATUS_BAD_MODE),
+    ABI_CONST(FRAC_OUTPUT_SLEW_N),
+    ABI_CONST(FRAC_OUTPUT_RAMP_N),
     ABI_SIZE(frac_params),
     ABI_FIELD(frac_params, version),
     ABI_FIELD(frac_params, beta),
@@ -143,6 +154,10 @@ static const frac_abi_entry k_abi[] = {
     ABI_FIELD(frac_controller, corner),
     ABI_FIELD(frac_controller, status),
     ABI_FIELD(frac_controller, mode),
+    ABI_SIZE(frac_output_state),
+    ABI_FIELD(frac_output_state, force),
+    ABI_FIELD(frac_output_state, ramping),
+    ABI_FIELD(frac_output_state, limit),
 };
 
 #define ABI_COUNT ((uint32_t)(sizeof k_abi / sizeof k_abi[0]))
@@ -260,4 +275,28 @@ void frac_sil_schedule_batch(const int32_t *x_tilde, const int32_t *x_tilde_dot,
 frac_status_t frac_sil_params_check(const frac_params *params)
 {
     return frac_params_check(params);
+}
+
+void frac_sil_output_init_batch(frac_output_state *states, size_t n_corners)
+{
+    size_t k;
+    for (k = 0u; k < n_corners; k++) {
+        frac_output_init(&states[k]);
+    }
+}
+
+void frac_sil_output_ramp_batch(frac_output_state *states, size_t n_corners)
+{
+    size_t k;
+    for (k = 0u; k < n_corners; k++) {
+        frac_output_ramp(&states[k]);
+    }
+}
+
+void frac_sil_output_step_batch(frac_output_state *states, size_t n_corners, const int16_t *target, int16_t *force_raw)
+{
+    size_t k;
+    for (k = 0u; k < n_corners; k++) {
+        force_raw[k] = frac_output_step(&states[k], target[k]);
+    }
 }

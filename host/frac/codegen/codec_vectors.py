@@ -3,7 +3,7 @@
 
 Each vector is one frame: physical input values, the raw integers cantools' rounding
 gives (then saturated to the bit range, see frac.can_contract), the alive counter,
-the CRC and the 8 payload bytes, all produced by :mod:`frac.can_contract` on top of
+the CRC and the payload bytes (8, or 16 for TesterCmd and EcuStatus), all produced by :mod:`frac.can_contract` on top of
 cantools. The cases cover zero, typical values, the declared range edges, exact
 half-LSB ties (cantools rounds half to even), the raw bit limits and out-of-range
 inputs that saturate.
@@ -37,7 +37,8 @@ DBC = ROOT / "dbc" / "frac.dbc"
 JSON_PATH = ROOT / "tests" / "vectors" / "codec_vectors.json"
 HEADER_PATH = ROOT / "tests" / "vectors" / "codec_vectors.h"
 GENERATOR = "python -m frac.codegen.codec_vectors"
-MAX_SIGNALS = 16
+MAX_SIGNALS = 40
+MAX_BYTES = 16
 
 # (id, message, counter, physical values without Crc/Counter, note)
 Case = tuple[str, str, int, dict[str, float], str]
@@ -51,12 +52,26 @@ def _corners(prefix: str, values: tuple[float, float, float, float]) -> dict[str
     return {f"{prefix}{c}": x for c, x in zip(CORNERS, values, strict=True)}
 
 
-def _status(mode: int, faults: str, sats: str, cycle: int) -> dict[str, float]:
-    values: dict[str, float] = {"Mode": mode, "CycleCounter": cycle}
-    for c, f, s in zip(CORNERS, faults, sats, strict=True):
+def _status(mode: int, faults: str, sats: str, cycle: int, extra: int = 0) -> dict[str, float]:
+    """EcuStatus values; ``extra`` (0..15) varies every field added for issue 10 from one seed."""
+    values: dict[str, float] = {
+        "Mode": mode, "CycleCounter": cycle, "Masquerade": extra & 1, "DevelopmentKey": (extra >> 1) & 1,
+        "ModeReason": (extra >> 2) & 1, "AdaptationReset": (extra >> 3) & 1, "TesterVerdict": extra % 13,
+        "FreshnessLatest": (0x123457 * extra) & 0xFFFFFF, "TesterLockout": (extra >> 1) & 1,
+        "KeyMissing": (extra >> 2) & 1,
+    }  # fmt: skip
+    for i, (c, f, s) in enumerate(zip(CORNERS, faults, sats, strict=True)):
         values[f"CornerFault{c}"] = int(f)
         values[f"ForceSat{c}"] = int(s)
+        values[f"E2eStatus{c}"] = (extra + i) % 6
+        values[f"Degrade{c}"] = (extra + 2 * i) % 9
+        values[f"Ramp{c}"] = (extra >> i) & 1
     return values
+
+
+def _tester(mode: int, reset: int, freshness: int, mac: int) -> dict[str, float]:
+    """TesterCmd values with explicit SecOC fields (codec vectors: the MAC need not verify)."""
+    return {"ModeRequest": mode, "ResetAdaptation": reset, "Freshness": freshness, "Mac": mac}
 
 
 def cases() -> list[Case]:
@@ -90,9 +105,10 @@ def cases() -> list[Case]:
         ("actuator_saturated", "ActuatorCmd", 15, _corners("Force", (5000.0, -5000.0, 1e6, -1e6)),
          "beyond the bits: saturated, counter 15"),
         ("status_passive", "EcuStatus", 0, _status(0, "0000", "0000", 0), "passive, no flags"),
-        ("status_constant_gains", "EcuStatus", 1, _status(1, "1010", "0101", 123456789),
+        ("status_constant_gains", "EcuStatus", 1, _status(1, "1010", "0101", 123456789, 5),
          "constant gains, alternating flags"),
-        ("status_fuzzy", "EcuStatus", 15, _status(2, "1111", "1111", 0xFFFFFFFF), "fuzzy, all flags, max cycle"),
+        ("status_fuzzy", "EcuStatus", 15, _status(2, "1111", "1111", 0xFFFFFFFF, 15), "fuzzy, all flags, max cycle"),
+        ("status_mixed", "EcuStatus", 7, _status(2, "0110", "1000", 4242, 10), "every issue-10 field non-zero"),
         ("rho_hat_a", "EcuRhoHat", 0, _corners("RhoHat", (0.0, 25.0, 12.3456, 0.0025)),
          "0, rho_hat_max, typical, tie 0.5 LSB -> 0"),
         ("rho_hat_b", "EcuRhoHat", 1, _corners("RhoHat", (0.0075, 40.955, 41.0, 7.5)),
@@ -101,11 +117,13 @@ def cases() -> list[Case]:
          "0, declared max, B1*4 m/s + 0.25, tie 0.5 LSB -> 0"),
         ("rho_hat_d_b", "EcuRhoHatD", 3, _corners("RhoHatD", (0.015, 81.91, 100.0, 0.25)),
          "tie 1.5 -> 2, raw max 8191 (out of range), saturated, rho_hat_d2 max"),
-        ("tester_passive", "TesterCmd", 0, {"ModeRequest": 0, "ResetAdaptation": 0}, "request passive"),
-        ("tester_fuzzy_reset", "TesterCmd", 1, {"ModeRequest": 2, "ResetAdaptation": 1}, "fuzzy + reset"),
-        ("tester_keep_reset", "TesterCmd", 14, {"ModeRequest": 3, "ResetAdaptation": 1}, "keep mode, reset only"),
-        ("tester_constant_gains", "TesterCmd", 15, {"ModeRequest": 1, "ResetAdaptation": 0},
+        ("tester_passive", "TesterCmd", 0, _tester(0, 0, 1, 0x0102030405), "request passive"),
+        ("tester_fuzzy_reset", "TesterCmd", 1, _tester(2, 1, 0xABCDEF, 0xFFFFFFFFFF), "fuzzy + reset, field maxima"),
+        ("tester_keep_reset", "TesterCmd", 14, _tester(3, 1, 0xFFFFFF, 0), "keep mode, reset only"),
+        ("tester_constant_gains", "TesterCmd", 15, _tester(1, 0, 0x800000, 0x8000000001),
          "constant gains, counter 15"),
+        ("test_clock_zero", "TestClock", 0, {"TimeUs": 0}, "virtual clock at 0 (test only)"),
+        ("test_clock_max", "TestClock", 9, {"TimeUs": 0xFFFFFFFF}, "virtual clock at 2^32 - 1 us"),
     ]
     return out
 
@@ -138,7 +156,7 @@ def build(dbc: Path = DBC) -> dict[str, Any]:
                     "(cantools numeric_scaled_to_raw), then saturated to the signal's bit range",
         "crc": {"name": "CRC8H2F", "poly": CRC8H2F_POLY, "init": CRC8H2F_INIT, "xor_out": CRC8H2F_XOR_OUT,
                 "reflected": False, "check_input": "123456789", "check": CRC8H2F_CHECK,
-                "covers": "[frame_id & 0xFF, frame_id >> 8, data[1..7]]; stored in data[0]"},
+                "covers": "[frame_id & 0xFF, frame_id >> 8, data[1..n-1]]; stored in data[0]"},
         "vectors": vectors,
     }
 
@@ -158,6 +176,7 @@ def render_header(doc: dict[str, Any]) -> str:
         "#include <stdint.h>",
         "",
         f"#define FRAC_VEC_MAX_SIGNALS {MAX_SIGNALS}u",
+        f"#define FRAC_VEC_MAX_BYTES {MAX_BYTES}u",
         f"#define FRAC_VEC_CRC_CHECK 0x{doc['crc']['check']:02X}u /* CRC8H2F(\"123456789\") */",
         "",
         "typedef struct {",
@@ -165,7 +184,8 @@ def render_header(doc: dict[str, Any]) -> str:
         "    const char *message;",
         "    uint32_t frame_id;",
         "    int tx; /* 1: the ECU packs this frame, 0: the ECU unpacks it */",
-        "    uint8_t data[8];",
+        "    size_t len; /* payload bytes */",
+        "    uint8_t data[FRAC_VEC_MAX_BYTES];",
         "    size_t n_signals;",
         "    const char *names[FRAC_VEC_MAX_SIGNALS];",
         "    int64_t raw[FRAC_VEC_MAX_SIGNALS];",
@@ -181,7 +201,7 @@ def render_header(doc: dict[str, Any]) -> str:
         raws = ", ".join(f"INT64_C({x})" for x in v["raw"].values())
         lines += [
             f"    {{ \"{v['id']}\", \"{v['message']}\", 0x{v['frame_id']:03X}u, {1 if v['direction'] == 'tx' else 0},",
-            "      { " + ", ".join(f"0x{b:02X}u" for b in data) + " },",
+            f"      {len(data)}u, {{ " + ", ".join(f"0x{b:02X}u" for b in data) + " },",
             f"      {len(v['raw'])}u, {{ {names} }},",
             f"      {{ {raws} }} }},",
         ]

@@ -20,6 +20,15 @@ repeatable)::
     ecu_kill:t=1.0-1.5                   ECU killed at 1.0 s, restarted at 1.5 s (t=1.0- : never)
     drop:message=TesterCmd,t=2-2.1       tester frames lost
 
+Attacks (a node on the bus that should not be sending what it sends, docs/security.md):
+
+    rate_flood:corner=FL,t=1-1.1,per_cycle=4     FL's frame 4 times per cycle, the copies with the next counters
+    forged_sensor:corner=RR,t=1-1.1,offset=0.01  a forged RR frame (same counter, Deflection + 1 cm) before each
+    implausible:corner=FL,t=1-1.2,amplitude=0.16 FL's Deflection alternates +-0.16 m from frame to frame
+    forged_command:t=1-1.1,mode=passive          TesterCmd asking for PASSIVE, MAC made with a wrong key
+    replay:t=1.5                                 the last TesterCmd sent before 1.5 s, sent again
+    masquerade:t=1-1.1,id=0x100                  frames on the ECU's own ActuatorCmd ID (CRC and counter valid)
+
 Windows: ``t=A-B`` in seconds of simulated time, or ``cycles=A-B`` (control cycle indices), the
 end exclusive; ``t=A`` is the one cycle at A; ``t=A-`` runs to the end. A cycle ``k`` is the
 period starting at ``k·T``; its frames are sent in the order tester, flood, delayed, FL, FR,
@@ -36,14 +45,20 @@ from dataclasses import dataclass, field
 
 import can
 
+from frac import can_contract as cc
+from frac.controllers.frac_law import MODES, resolve_mode
+from frac.controllers.base import ControllerError
+from frac.crc8 import frame_crc
 from frac.hil.errors import SpecError
 from frac.hil.frames import (
     CONTRACT_IDS,
     CORNERS,
+    ECU_TX_IDS,
     SENSOR_DECLARED_MAX,
     SensorValues,
     copy_message,
     corners_from_text,
+    tester_frame,
 )
 
 #: kind -> (what it does, options with defaults)
@@ -59,9 +74,22 @@ FAULT_KINDS: dict[str, tuple[str, dict[str, str]]] = {
     "freeze": ("the measurements stay at their values of the window's first cycle; counter and CRC fine", {}),
     "flood": ("`per_cycle` frames of unrelated IDs (`ids`) every cycle", {"per_cycle": "20", "ids": "0x400-0x4FF"}),
     "ecu_kill": ("the ECU is killed at the window's start and restarted at its end", {}),
+    "rate_flood": ("each frame is sent `per_cycle` times in its cycle, the copies with the counters that follow "
+                   "(a node racing the sensor on its ID)", {"per_cycle": "4"}),
+    "forged_sensor": ("before each frame, a forged one with the same counter and `signal` moved by `offset`",
+                      {"signal": "Deflection", "offset": "0.01"}),
+    "implausible": ("`signal` alternates between +`amplitude` and -`amplitude` from frame to frame "
+                    "(default amplitude: the declared bound)", {"signal": "Deflection", "amplitude": ""}),
+    "forged_command": ("a TesterCmd asking for `mode` every cycle, its MAC made with a wrong key",
+                       {"mode": "passive"}),
+    "replay": ("the last TesterCmd sent before the cycle is sent again (once per cycle of the window)", {}),
+    "masquerade": ("`per_cycle` frames on the ECU's own transmit ID `id`, with a valid CRC and counter",
+                   {"id": "0x100", "per_cycle": "1"}),
 }
-SENSOR_ONLY = {"out_of_range", "sensor_fault", "freeze"}
-BUS_WIDE = {"flood", "ecu_kill"}
+SENSOR_ONLY = {"out_of_range", "sensor_fault", "freeze", "forged_sensor", "implausible"}
+BUS_WIDE = {"flood", "ecu_kill", "forged_command", "replay", "masquerade"}
+#: the key an attacker guesses with (forged_command): not the ECU's
+FORGER_KEY = bytes(16)
 TESTER_MESSAGE = "TesterCmd"
 _WINDOW_KEYS = {"t", "cycles"}
 _TARGET_KEYS = {"corner", "message"}
@@ -156,6 +184,19 @@ class Fault:
         elif self.kind == "flood":
             self.int_option("per_cycle", 1, 10000)
             self.flood_ids()
+        elif self.kind == "rate_flood":
+            self.int_option("per_cycle", 2, 10000)
+        elif self.kind in ("forged_sensor", "implausible"):
+            if self.option("signal") not in SENSOR_DECLARED_MAX:
+                raise SpecError(f"fault {self.kind}: signal must be one of {', '.join(SENSOR_DECLARED_MAX)}")
+            self.float_option("offset" if self.kind == "forged_sensor" else "amplitude")
+        elif self.kind == "forged_command":
+            self.command_mode()
+        elif self.kind == "masquerade":
+            self.int_option("per_cycle", 1, 1000)
+            if self.int_option("id", 0, 0x7FF) not in ECU_TX_IDS:
+                ids = ", ".join(f"0x{i:X}" for i in ECU_TX_IDS)
+                raise SpecError(f"fault masquerade: id={self.option('id')} is not one of the ECU's transmit IDs ({ids})")
 
     def out_of_range_value(self) -> float:
         signal = self.option("signal")
@@ -165,6 +206,25 @@ class Fault:
             return float(self.options["value"])
         except ValueError:
             raise SpecError(f"fault out_of_range: value={self.options['value']!r} is not a number") from None
+
+    def float_option(self, name: str) -> float:
+        """A number option; an empty default means the signal's declared bound."""
+        text = self.option(name)
+        if text == "":
+            return SENSOR_DECLARED_MAX[self.option("signal")]
+        try:
+            value = float(text)
+        except ValueError:
+            raise SpecError(f"fault {self.kind}: {name}={text!r} is not a number") from None
+        if value != value or abs(value) == float("inf"):
+            raise SpecError(f"fault {self.kind}: {name}={text!r} is not a finite number")
+        return value
+
+    def command_mode(self) -> cc.Mode:
+        try:
+            return cc.Mode(MODES[resolve_mode(self.option("mode"))])
+        except ControllerError:
+            raise SpecError(f"fault forged_command: mode={self.option('mode')!r}; choose one of {', '.join(MODES)}") from None
 
     def flood_ids(self) -> tuple[int, ...]:
         text = self.option("ids")
@@ -284,7 +344,11 @@ class FaultInjector:
         self._delayed: dict[int, list[can.Message]] = {}
         self._flood_next = 0
         self.flood_frames = 0
+        self.attack_frames = 0
         self._windows = [a.cycles for a in self._active]
+        self._last_tester: can.Message | None = None
+        self._masquerade_counter = 0
+        self._forged_freshness = 1 << 40  # far ahead of any tester: a forger does not know the freshness
 
     @property
     def faults(self) -> list[Fault]:
@@ -332,6 +396,33 @@ class FaultInjector:
         self.flood_frames += len(out)
         return out
 
+    def bus_attacks(self, k: int) -> list[can.Message]:
+        """This cycle's attack frames that stand alone: forged commands, replays, masquerades."""
+        out: list[can.Message] = []
+        for a in self._active:
+            kind = a.fault.kind
+            if kind not in ("forged_command", "replay", "masquerade") or not a.selects(k):
+                continue
+            if kind == "forged_command":
+                self._forged_freshness += 1
+                out.append(tester_frame(a.fault.command_mode(), False, self._forged_freshness % 16,
+                                        self._forged_freshness, FORGER_KEY))  # fmt: skip
+            elif kind == "replay":
+                if self._last_tester is not None:
+                    out.append(copy_message(self._last_tester))
+                else:
+                    a.applied -= 1  # nothing recorded yet: nothing sent
+            else:
+                fid = a.fault.int_option("id", 0, 0x7FF)
+                name = cc.message_for_id(fid)
+                zeros = {s.name: 0 for s in cc.load_database().get_message_by_name(name).signals
+                         if s.name not in (cc.CRC_SIGNAL, cc.COUNTER_SIGNAL)}  # fmt: skip
+                for _ in range(a.fault.int_option("per_cycle", 1, 1000)):
+                    out.append(cc.encode_frame(name, zeros, self._masquerade_counter).to_can_message())
+                    self._masquerade_counter = (self._masquerade_counter + 1) % cc.COUNTER_MODULO
+        self.attack_frames += len(out)
+        return out
+
     def delayed(self, k: int) -> list[can.Message]:
         """Frames held back by ``delay`` that are due in cycle ``k``."""
         return self._delayed.pop(k, [])
@@ -350,6 +441,9 @@ class FaultInjector:
                 values = values.with_signal(a.fault.option("signal"), a.fault.out_of_range_value())
             elif kind == "sensor_fault" and a.selects(k):
                 values = SensorValues(0.0, 0.0, 0.0, fault=True)
+            elif kind == "implausible" and a.selects(k):
+                sign = 1.0 if a.applied % 2 else -1.0
+                values = values.with_signal(a.fault.option("signal"), sign * a.fault.float_option("amplitude"))
         return values
 
     def counter_frozen(self, corner: str | None, k: int) -> bool:
@@ -358,6 +452,8 @@ class FaultInjector:
 
     def frames(self, corner: str | None, k: int, msg: can.Message) -> list[can.Message]:
         """What goes on the bus for one encoded frame of ``corner`` (None: TesterCmd) in cycle ``k``."""
+        if corner is None:
+            self._last_tester = msg  # what a replay sends
         for a in self._matching("bad_crc", k, corner):
             if a.selects(k):
                 crc_broken = bytearray(msg.data)
@@ -378,6 +474,14 @@ class FaultInjector:
         for a in self._matching("duplicate", k, corner):
             if a.selects(k):
                 out += [copy_message(msg) for _ in range(a.fault.int_option("copies", 1, 10))]
+        for a in self._matching("rate_flood", k, corner):
+            if a.selects(k):
+                out += [_with_counter(msg, (msg.data[1] + i) % cc.COUNTER_MODULO)
+                        for i in range(1, a.fault.int_option("per_cycle", 2, 10000))]  # fmt: skip
+        for a in self._matching("forged_sensor", k, corner):
+            if a.selects(k) and corner is not None:
+                out.insert(0, _forged_sensor(corner, msg, a.fault))
+        self.attack_frames += len(out) - 1
         return out
 
     def summary(self) -> list[dict[str, object]]:
@@ -386,6 +490,25 @@ class FaultInjector:
             {"fault": a.fault.describe(), "cycles": [a.cycles.start, a.cycles.stop], "affected": a.applied}
             for a in self._active
         ]
+
+
+def _with_counter(msg: can.Message, counter: int) -> can.Message:
+    """A copy of a contract frame with another alive counter, CRC recomputed (what a racing node sends)."""
+    data = bytearray(msg.data)
+    data[1] = (data[1] & 0xF0) | (counter & 0x0F)
+    data[0] = frame_crc(msg.arbitration_id, data)
+    return copy_message(msg, data=bytes(data))
+
+
+def _forged_sensor(corner: str, msg: can.Message, fault: Fault) -> can.Message:
+    """The genuine sensor frame's values with ``signal`` moved by ``offset``, same counter, valid CRC."""
+    f = cc.decode_sensor_frame(msg.arbitration_id, bytes(msg.data))
+    values = SensorValues(f.deflection_m, f.deflection_rate_m_s, f.velocity_m_s, f.fault)
+    signal = fault.option("signal")
+    current = {"Deflection": f.deflection_m, "DeflectionRate": f.deflection_rate_m_s, "Velocity": f.velocity_m_s}
+    values = values.with_signal(signal, current[signal] + fault.float_option("offset"))
+    return cc.encode_sensor_frame(corner, values.deflection_m, values.deflection_rate_m_s, values.velocity_m_s,
+                                  f.counter, values.fault).to_can_message()  # fmt: skip
 
 
 def parse_faults(texts: Sequence[str]) -> list[Fault]:

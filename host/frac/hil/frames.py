@@ -15,6 +15,7 @@ import can
 
 from frac import can_contract as cc
 from frac.corners import CORNERS
+from frac.secoc import DEVELOPMENT_KEY
 
 ACTUATOR_ID = cc.arbitration_id(cc.ACTUATOR_MESSAGE)
 SENSOR_IDS = {c: cc.arbitration_id(cc.SENSOR_MESSAGES[c]) for c in CORNERS}
@@ -22,10 +23,13 @@ TESTER_ID = cc.arbitration_id(cc.TESTER_MESSAGE)
 STATUS_ID = cc.arbitration_id(cc.STATUS_MESSAGE)
 RHO_HAT_ID = cc.arbitration_id(cc.RHO_HAT_MESSAGE)
 RHO_HAT_D_ID = cc.arbitration_id(cc.RHO_HAT_D_MESSAGE)
+TEST_CLOCK_ID = cc.arbitration_id(cc.TEST_CLOCK_MESSAGE)
 ECU_TX_IDS = (ACTUATOR_ID, STATUS_ID, RHO_HAT_ID, RHO_HAT_D_ID)
-CONTRACT_IDS = frozenset((ACTUATOR_ID, *SENSOR_IDS.values(), TESTER_ID, STATUS_ID, RHO_HAT_ID, RHO_HAT_D_ID))
-#: the acceptance filter of frac-ecu's sensor IDs (frac_socketcan.c): the four IDs differ in their 2 low bits
-SENSOR_ID_MASK = 0x7FC
+CONTRACT_IDS = frozenset(m.frame_id for m in cc.load_database().messages)
+#: what frac-ecu's kernel filters pass (frac_socketcan.c, one exact filter per row of the application's rx
+#: table): the sensor frames, TesterCmd and the ECU's own transmit IDs (masquerade supervision); TestClock
+#: only in test mode (--test-virtual-clock), where the port consumes it before the application
+ECU_RX_IDS = frozenset((*SENSOR_IDS.values(), TESTER_ID, *ECU_TX_IDS))
 
 #: Declared maxima of the sensor signals (dbc/frac.dbc), physical units
 SENSOR_DECLARED_MAX = {
@@ -38,15 +42,16 @@ SENSOR_DECLARED_MAX = {
 def ecu_port_accepts(msg: can.Message) -> bool:
     """True when ``frac-ecu``'s kernel filters would pass the frame to the application.
 
-    ``frac-ecu`` installs ``0x110/0x7FC`` and ``0x200/0x7FF`` for standard IDs (29-bit frames
-    filtered out, remote frames let through) and enables error frames (docs/ecu.md, section 5).
-    The in-process ECU applies the same rule, so both ECUs see the same frames.
+    ``frac-ecu`` installs one exact standard-ID filter per row of the application's rx table
+    (:data:`ECU_RX_IDS`; 29-bit frames filtered out, remote frames let through) and enables error
+    frames (docs/ecu.md, section 5). The in-process ECU applies the same rule, so both ECUs see the
+    same frames.
     """
     if msg.is_error_frame:
         return True
     if msg.is_extended_id:
         return False
-    return (msg.arbitration_id & SENSOR_ID_MASK) == SENSOR_IDS["FL"] or msg.arbitration_id == TESTER_ID
+    return msg.arbitration_id in ECU_RX_IDS
 
 
 def copy_message(msg: can.Message, **changes: object) -> can.Message:
@@ -97,9 +102,16 @@ def sensor_frame(corner: str, values: SensorValues, counter: int) -> can.Message
     return frame.to_can_message()
 
 
-def tester_frame(mode: cc.Mode | None, reset_adaptation: bool, counter: int) -> can.Message:
-    """A TesterCmd frame (``mode=None``: KEEP)."""
-    return cc.encode_tester_command(mode, reset_adaptation, counter).to_can_message()
+def tester_frame(
+    mode: cc.Mode | None, reset_adaptation: bool, counter: int, freshness: int, key: bytes = DEVELOPMENT_KEY
+) -> can.Message:
+    """An authenticated TesterCmd frame (``mode=None``: KEEP) with the full freshness value ``freshness``."""
+    return cc.encode_tester_command(mode, reset_adaptation, counter, freshness, key=key).to_can_message()
+
+
+def test_clock_frame(time_us: int, counter: int) -> can.Message:
+    """TEST ONLY: the TestClock frame of a virtual-clock bench (one control step at ``time_us``)."""
+    return cc.encode_test_clock(time_us, counter).to_can_message()
 
 
 # --------------------------------------------------------------------------- frames the ECU sends
@@ -107,7 +119,11 @@ def tester_frame(mode: cc.Mode | None, reset_adaptation: bool, counter: int) -> 
 
 @dataclass(frozen=True)
 class StatusRecord:
-    """One status triple of the ECU (EcuStatus + EcuRhoHat + EcuRhoHatD after every 10th step)."""
+    """One status triple of the ECU (EcuStatus + EcuRhoHat + EcuRhoHatD after every 10th step).
+
+    ``e2e_status``, ``degrade``, ``tester_verdict`` and ``mode_reason`` are value-table names of the DBC
+    (:data:`frac.can_contract.E2E_STATUSES` ...); every field covers the 10 steps since the previous record.
+    """
 
     cycle_counter: int
     mode: int
@@ -115,6 +131,22 @@ class StatusRecord:
     force_saturated: tuple[bool, bool, bool, bool]
     rho_hat: tuple[float, float, float, float] | None = None
     rho_hat_d_n: tuple[float, float, float, float] | None = None
+    e2e_status: tuple[str, str, str, str] = ("VALID",) * 4
+    degrade: tuple[str, str, str, str] = ("NONE",) * 4
+    ramp: tuple[bool, bool, bool, bool] = (False,) * 4
+    masquerade: bool = False
+    mode_reason: str = "POWER_ON"
+    tester_verdict: str = "NONE"
+    adaptation_reset: bool = False
+    freshness_latest: int = 0
+    tester_lockout: bool = False
+    development_key: bool = False
+    key_missing: bool = False
+
+
+_STATUS_LENGTHS = {
+    i: cc.load_database().get_message_by_frame_id(i).length for i in (STATUS_ID, RHO_HAT_ID, RHO_HAT_D_ID)
+}
 
 
 def actuator_command(msg: can.Message) -> cc.ActuatorCommand | None:
@@ -145,13 +177,20 @@ class StatusAssembler:
         if msg.arbitration_id not in (STATUS_ID, RHO_HAT_ID, RHO_HAT_D_ID) or msg.is_extended_id:
             return False
         data = bytes(msg.data)
-        if len(data) != 8:
+        if len(data) != _STATUS_LENGTHS[msg.arbitration_id]:
             self.bad_frames += 1
             return True
         if msg.arbitration_id == STATUS_ID:
             st = cc.decode_ecu_status(data)
             if st.crc_ok:
-                self.records.append(StatusRecord(st.cycle_counter, int(st.mode), st.corner_fault, st.force_saturated))
+                self.records.append(StatusRecord(
+                    st.cycle_counter, int(st.mode), st.corner_fault, st.force_saturated,
+                    e2e_status=st.e2e_status, degrade=st.degrade, ramp=st.ramp, masquerade=st.masquerade,
+                    mode_reason=st.mode_reason, tester_verdict=st.tester_verdict,
+                    adaptation_reset=st.adaptation_reset, freshness_latest=st.freshness_latest,
+                    tester_lockout=st.tester_lockout, development_key=st.development_key,
+                    key_missing=st.key_missing,
+                ))  # fmt: skip
             else:
                 self.bad_frames += 1
             return True

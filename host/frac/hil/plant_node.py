@@ -3,24 +3,28 @@
 Each control cycle ``k`` (simulated time ``t_k = k·T``), in this order:
 
 1. ECU fault events of the cycle (kill / restart), then the frames: TesterCmd (if an action is
-   due), flood frames, delayed frames that are due, and the four sensor frames FL, FR, RL, RR
-   from the plant state at ``t_k`` (each through the fault injector);
+   due), flood frames, attack frames (forged commands, replays, masquerades), delayed frames
+   that are due, and the four sensor frames FL, FR, RL, RR from the plant state at ``t_k``
+   (each through the fault injector); in lockstep last the TestClock frame of ``t_k``;
 2. the frames go on the bus (and into the bus log, and into the reference ECU if there is one);
 3. the node collects the ECU's answer: ActuatorCmd and the status frames;
 4. the plant advances to ``t_{k+1}`` with the force of the cycle's last valid ActuatorCmd
    (zero-order hold), recorded exactly as :func:`frac.simulate.simulate` records (``Recorder``).
 
-**Lockstep** (default) waits for the answer of the current cycle: for the in-process ECU the
-answer is on the bus when its ``service()`` returns; for an ECU in another process the node
-waits for as many frames as the **reference ECU** (the same C application in this process,
-fed the same frames) sent, so the cycle's frames are known exactly even when faults make the
-ECU answer a cycle with 0 or 2 steps; without a reference (``--external-ecu``) it waits for
-one ActuatorCmd. No answer within ``response_timeout_s`` is a :class:`HilTimeoutError` naming
-the cycle (never a hang); inside fault windows a missing answer is expected and not an error.
+**Lockstep** (default) is a TEST bench on a virtual clock (:mod:`frac.hil.virtual_clock`): the
+ECU's control step runs on the cycle's TestClock frame, never on a sensor frame, so every cycle
+brings exactly one step whatever the faults. The node waits for the answer of the current cycle:
+for the in-process ECU the answer is on the bus when its ``service()`` returns; for an ECU in
+another process (``frac-ecu --test-virtual-clock``) the node waits for as many frames as the
+**reference ECU** (the same C application in this process, fed the same frames) sent; without a
+reference (``--external-ecu``) it waits for one ActuatorCmd. No answer within
+``response_timeout_s`` is a :class:`HilTimeoutError` naming the cycle (never a hang); inside fault
+windows a missing answer is expected and not an error.
 
 **Real time** runs the same cycle on ABSOLUTE wall-clock deadlines ``t0 + k·T/scale``: the node
-sleeps to the deadline, sends, and takes what arrives before the next deadline. A command
-that has not arrived by then is a deadline miss (the actuator keeps its previous command).
+sleeps to the deadline, sends, and takes what arrives before the next deadline; the ECU runs on
+its own periodic tick (production arrangement), no TestClock. A command that has not arrived by
+then is a deadline miss (the actuator keeps its previous command).
 
 The actuators check each ActuatorCmd's CRC (a bad one is ignored and counted) and fall back to
 0 N after ``actuator_timeout_cycles`` cycles without a valid command (their own timeout,
@@ -53,12 +57,13 @@ from frac.hil.frames import (
     SensorValues,
     StatusAssembler,
     actuator_command,
-    ecu_port_accepts,
     forces_raw,
     sensor_frame,
+    test_clock_frame,
 )
 from frac.hil.latency import RealTimeMonitor, RealTimeReport
 from frac.hil.tester import Tester
+from frac.hil.virtual_clock import VirtualClockPort
 from frac.plant import FullCarPlant, Imperfections
 from frac.road import Road
 from frac.sil.ecu import InProcessEcu
@@ -161,6 +166,7 @@ class PlantNode:
         self.ecu = ecu
         self.log = log
         self.reference = reference
+        self._ref_port = VirtualClockPort(reference) if reference is not None else None
         self.channel = channel
         self.progress = progress
         self.stop = stop
@@ -176,6 +182,7 @@ class PlantNode:
         self._meas = (np.zeros((1, 4)), np.zeros((1, 4)), np.zeros((1, 4)))
         self._warm_up()
         self._counters = [0, 0, 0, 0]
+        self._clock_counter = 0
         self._u_raw: tuple[int, int, int, int] = (0, 0, 0, 0)
         self._silent_cycles = 0
         self._last_act_counter: int | None = None
@@ -200,11 +207,6 @@ class PlantNode:
         self.plant.step(zero, self._z_all[: self._stride + 1])
         self.plant.reset()
 
-    # ------------------------------------------------------------------ clock for an in-process ECU
-    def sim_clock_us(self) -> int:
-        """Simulated time of the current cycle in µs (the in-process ECU's clock in lockstep)."""
-        return self._now_us
-
     # ------------------------------------------------------------------ building and sending a cycle
     def _ecu_events(self, k: int) -> None:
         for event in self.injector.ecu_events(k):
@@ -215,8 +217,8 @@ class PlantNode:
             else:
                 self.ecu.restart()
                 self.counters.ecu_restarts += 1
-                if self.reference is not None:
-                    self.reference.restart()
+                if self._ref_port is not None:
+                    self._ref_port.restart()
                 self._ref_alive = True
 
     def _cycle_frames(self, k: int) -> list[can.Message]:
@@ -227,6 +229,7 @@ class PlantNode:
             if tmsg is not None:
                 frames += inj.frames(None, k, tmsg)
         frames += inj.flood(k)
+        frames += inj.bus_attacks(k)
         frames += inj.delayed(k)
         self.plant.corner_measurements(self._meas)
         d, r, v = self._meas
@@ -237,6 +240,12 @@ class PlantNode:
             if not frozen:
                 self._counters[j] = counter_next(counter)
             frames += inj.frames(corner, k, sensor_frame(corner, values, counter))
+        if self.settings.timing == "lockstep":
+            # the ECU's step of this cycle, at the end of its period: frames of cycle k are stamped with the time
+            # of the previous step, k*T, and the step that uses them runs at (k+1)*T (docs/hil.md, "Virtual clock")
+            tick_us = round((k + 1) * self.period_s * 1e6)
+            frames.append(test_clock_frame(tick_us, self._clock_counter))
+            self._clock_counter = counter_next(self._clock_counter)
         return frames
 
     def _log(self, msg: can.Message, is_rx: bool, wall: bool) -> None:
@@ -250,7 +259,7 @@ class PlantNode:
         self.log.write(msg, ts, is_rx)
 
     def _send(self, frames: list[can.Message], k: int, wall: bool) -> None:
-        feed = self.reference is not None and self._ref_alive
+        feed = self._ref_port is not None and self._ref_alive
         for msg in frames:
             try:
                 self.bus.send(msg)
@@ -262,9 +271,9 @@ class PlantNode:
                 self.counters.sensor_frames += 1
             elif msg.arbitration_id == TESTER_ID:
                 self.counters.tester_frames += 1
-            if feed and ecu_port_accepts(msg):
-                assert self.reference is not None
-                self.reference.on_frame(msg, self._now_us)
+            if feed:
+                assert self._ref_port is not None
+                self._ref_port.feed(msg)
             self._log(msg, is_rx=False, wall=wall)
 
     # ------------------------------------------------------------------ receiving
@@ -369,6 +378,8 @@ class PlantNode:
             self.counters.status_frames += 1
             self.counters.status_bad += self.status.bad_frames - bad_before
             self.status_cycle += [self.completed] * (len(self.status.records) - before)
+            if len(self.status.records) > before:
+                self.tester.sync(self.status.records[-1].freshness_latest)
             return None
         self.counters.foreign_frames += 1
         return None

@@ -11,7 +11,9 @@ ECU choices (:attr:`HilConfig.ecu`):
   adapter (:class:`~frac.hil.inprocess_ecu.InProcessEcuNode`), calibration = the plant's
   (``embedded``, its name in FRAC 0.1, is accepted with a FracDeprecationWarning);
 * ``process`` (default on ``socketcan``): ``frac-ecu`` started by the harness, built-in
-  calibration; a reference ECU in this process mirrors it (exact frame counts, mismatch check);
+  calibration; in lockstep it runs on the bench's virtual clock (``--test-virtual-clock``) and a
+  reference ECU in this process mirrors it (exact frame counts, mismatch check); in real time it
+  runs on its own tick (the production arrangement), without a reference;
 * ``external``: an ECU already on the bus (a board on ``can0``); no reference unless asked.
 """
 
@@ -47,6 +49,8 @@ from frac.sil.params import ParamsBlock, make_params
 from frac.simulate import SimulationResult
 
 CONTROLLER_NAME = "frac-fixed"  # the same law as `frac simulate --controller frac-fixed`: results compare by name
+#: frac-ecu's TEST mode: the control step runs on the bench's TestClock frames (lockstep runs only)
+VIRTUAL_CLOCK_ARGS = ("--test-virtual-clock",)
 ECU_KINDS = ("in-process", "process", "external")
 #: old ECU kind names, accepted for one release with a DeprecationWarning
 DEPRECATED_ECU_KINDS = {"embedded": "in-process"}
@@ -167,16 +171,17 @@ def _in_process_ecu(params: ParamsBlock | None) -> InProcessEcu:
         raise EcuError(str(exc)) from None
 
 
-def _ecu_endpoint(
-    cfg: HilConfig, cal: Calibration, kind: str, bus: can.BusABC, clock: Callable[[], int]
-) -> tuple[Any, InProcessEcu | None]:
+def _ecu_endpoint(cfg: HilConfig, cal: Calibration, kind: str, bus: can.BusABC) -> tuple[Any, InProcessEcu | None]:
     """The ECU node and the reference ECU (or None)."""
     if kind == "in-process":
-        return InProcessEcuNode(bus, _in_process_ecu(_law_params(cal)), clock), None
+        return InProcessEcuNode(bus, _in_process_ecu(_law_params(cal))), None
+    lockstep = cfg.timing == "lockstep"
     want_reference = cfg.reference if cfg.reference is not None else kind == "process"
-    reference = _in_process_ecu(None) if want_reference else None  # frac-ecu's calibration: frac_default_params
+    # frac-ecu's calibration (frac_default_params); a reference mirrors a virtual clock only
+    reference = _in_process_ecu(None) if want_reference and lockstep else None
     if kind == "process":
-        proc = EcuProcess(find_ecu(cfg.ecu_path), cfg.channel, ready_timeout_s=cfg.ecu_ready_timeout_s)
+        proc = EcuProcess(find_ecu(cfg.ecu_path), cfg.channel, ready_timeout_s=cfg.ecu_ready_timeout_s,
+                          extra_args=VIRTUAL_CLOCK_ARGS if lockstep else ())  # fmt: skip
         return proc, reference
     return ExternalEcu(), reference
 
@@ -200,7 +205,7 @@ def run_hil(cal: Calibration, cfg: HilConfig) -> HilResult:
     try:
         log = BusLog(cfg.log_path, cfg.log_format, cfg.channel) if cfg.log_path is not None else None
         ecu_bus = open_bus("virtual", cfg.channel) if kind == "in-process" else None
-        ecu, reference = _ecu_endpoint(cfg, cal, kind, ecu_bus if ecu_bus is not None else bus, lambda: 0)
+        ecu, reference = _ecu_endpoint(cfg, cal, kind, ecu_bus if ecu_bus is not None else bus)
         period = cal.timing.control_period_s
         n_cycles = round(cfg.duration_s / period)
         node = PlantNode(
@@ -211,16 +216,14 @@ def run_hil(cal: Calibration, cfg: HilConfig) -> HilResult:
             settings=NodeSettings(cfg.timing, cfg.response_timeout_s, cfg.time_scale, cfg.actuator_timeout_cycles),
             channel=cfg.channel, progress=cfg.progress, stop=cfg.stop,
         )  # fmt: skip
-        if isinstance(ecu, InProcessEcuNode):
-            ecu.clock_us = node.sim_clock_us  # simulated time drives the in-process ECU's clock
         if isinstance(ecu, EcuProcess):
             t0 = time.perf_counter()
             ecu.start()
             timings["ecu_start_s"] = time.perf_counter() - t0
         elif isinstance(ecu, InProcessEcuNode) and cfg.timing == "realtime":
-            reference = node.reference = _in_process_ecu(_law_params(cal))  # the threaded ECU answers asynchronously
-            ecu.clock_us = wall_clock_us()
-            ecu.start_thread()
+            # its own tick on the wall clock, as on a car; its clock runs at the bench's time scale
+            wall = wall_clock_us()
+            ecu.start_thread(period / cfg.time_scale, lambda: int(wall() * cfg.time_scale))
         t0 = time.perf_counter()
         try:
             node.run()

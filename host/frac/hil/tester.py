@@ -10,6 +10,11 @@ The TesterCmd of an action at time ``t`` goes out in control cycle ``k = round(t
 that cycle's sensor frames, so the ECU applies it before its step ``k`` (the same point at which
 ``frac simulate``'s ``commands`` hook acts: :func:`sil_commands`). Actions must be at least
 TesterCmd's minimum gap (10 ms, ``GenMsgDelayTime``) apart; both of one cycle go in one frame.
+
+Every TesterCmd is authenticated (docs/security.md): a new freshness value per frame
+(:class:`frac.secoc.FreshnessCounter`, moved forward to the ECU's ``EcuStatus.FreshnessLatest`` by
+:meth:`Tester.sync`) and the truncated AES-128-CMAC under the tester's key (default: the public
+development key of the benches).
 """
 
 from __future__ import annotations
@@ -21,11 +26,20 @@ from dataclasses import dataclass
 
 import can
 
-from frac.can_contract import TESTER_MESSAGE, Mode, counter_next, counter_previous, load_database, message_period_ms
+from frac.can_contract import (
+    TESTER_MESSAGE,
+    Mode,
+    counter_next,
+    counter_previous,
+    load_database,
+    message_period_ms,
+    tester_secoc_bits,
+)
 from frac.controllers import Controller, ControllerError
 from frac.controllers.frac_law import MODES, resolve_mode
 from frac.hil.errors import SpecError
 from frac.hil.frames import tester_frame
+from frac.secoc import DEVELOPMENT_KEY, FreshnessCounter
 
 
 def _min_gap_s() -> float:
@@ -109,27 +123,35 @@ def schedule(actions: Sequence[TesterAction], period_s: float) -> dict[int, Test
 
 
 class Tester:
-    """Builds the TesterCmd frames of a schedule, with their alive counter (+1 per command)."""
+    """Builds the authenticated TesterCmd frames of a schedule: alive counter +1 and a new freshness per command."""
 
     __test__ = False  # not a pytest class
 
-    def __init__(self, actions: Sequence[TesterAction], period_s: float) -> None:
+    def __init__(self, actions: Sequence[TesterAction], period_s: float, key: bytes = DEVELOPMENT_KEY) -> None:
         self.actions = list(actions)
         self.by_cycle = schedule(self.actions, period_s)
+        self.key = key
+        self.freshness = FreshnessCounter(tester_secoc_bits()[1])
         self.counter = 0
         self.sent = 0
 
     def frame(self, k: int, freeze_counter: bool = False) -> can.Message | None:
-        """The TesterCmd of cycle ``k``, or None. ``freeze_counter``: reuse the previous counter (fault)."""
+        """The TesterCmd of cycle ``k``, or None. ``freeze_counter``: reuse the previous alive counter (fault;
+        the freshness still advances, so the ECU acts on it: the counter is informational)."""
         a = self.by_cycle.get(k)
         if a is None:
             return None
         counter = counter_previous(self.counter) if freeze_counter else self.counter
-        msg = tester_frame(Mode(MODES[a.mode]) if a.mode else None, a.reset_adaptation, counter)
+        msg = tester_frame(Mode(MODES[a.mode]) if a.mode else None, a.reset_adaptation, counter,
+                           self.freshness.take(), self.key)  # fmt: skip
         if not freeze_counter:
             self.counter = counter_next(self.counter)
         self.sent += 1
         return msg
+
+    def sync(self, published_low_bits: int) -> None:
+        """Move the freshness past the ECU's published last accepted value (EcuStatus.FreshnessLatest)."""
+        self.freshness.sync(published_low_bits)
 
 
 def sil_commands(actions: Sequence[TesterAction], period_s: float) -> Callable[[int, Controller], None]:

@@ -24,6 +24,10 @@ STATUS_RHO_LIMITED = 1 << 9
 STATUS_S_LIMITED = 1 << 10
 STATUS_BAD_PARAMS = 1 << 11
 STATUS_BAD_MODE = 1 << 12
+#: the ECU's output stage (firmware/include/frac_output.h): largest force change per step, N, in normal
+#: operation and while a ramp runs (docs/ecu.md, "Output stage")
+OUTPUT_SLEW_N = 1000
+OUTPUT_RAMP_N = 200
 
 I32x4 = ctypes.c_int32 * N_CORNERS
 
@@ -115,12 +119,19 @@ class FracControllerStruct(ctypes.Structure):
     ]
 
 
+class FracOutputState(ctypes.Structure):
+    """``frac_output_state``: one corner's output stage."""
+
+    _fields_ = [("force", ctypes.c_int16), ("ramping", ctypes.c_uint8), ("limit", ctypes.c_uint8)]
+
+
 STRUCTS: dict[str, type[ctypes.Structure]] = {
     "frac_params": FracParams,
     "frac_corner_input": FracCornerInput,
     "frac_corner_output": FracCornerOutput,
     "frac_corner": FracCorner,
     "frac_controller": FracControllerStruct,
+    "frac_output_state": FracOutputState,
 }
 #: padding fields: not exported by the C table
 SKIP_FIELDS = frozenset({"reserved"})
@@ -146,6 +157,8 @@ def expected_abi() -> dict[str, int]:
         "FRAC_LAW_STATUS_S_LIMITED": STATUS_S_LIMITED,
         "FRAC_LAW_STATUS_BAD_PARAMS": STATUS_BAD_PARAMS,
         "FRAC_LAW_STATUS_BAD_MODE": STATUS_BAD_MODE,
+        "FRAC_OUTPUT_SLEW_N": OUTPUT_SLEW_N,
+        "FRAC_OUTPUT_RAMP_N": OUTPUT_RAMP_N,
     }
     for cname, struct in STRUCTS.items():
         out[f"sizeof({cname})"] = ctypes.sizeof(struct)

@@ -2,10 +2,12 @@
 
 :class:`InProcessEcu` is the C application of ``frac-ecu`` (firmware/src/frac_app.c) behind the
 ``frac_sil_ecu_*`` entry points: frames in (``on_frame``, with the caller's clock in
-microseconds), frames out (``pop_tx``: the port's transmit queue), counters by name. It is the
-same code and, with ``params=None``, the same calibration as the ``frac-ecu`` binary
-(``frac_default_params``); with a :class:`~frac.sil.params.ParamsBlock` it runs a user's
-calibration like the SIL controller. :mod:`frac.hil.inprocess_ecu` makes it a node on a bus.
+microseconds), the control step (``tick``: the port's periodic timer, the ONLY thing that runs a
+step), frames out (``pop_tx``: the port's transmit queue), counters, limits and rx IDs by name. It
+is the same code and, with ``params=None``, the same calibration as the ``frac-ecu`` binary
+(``frac_default_params``), and the same key (the public development key); with a
+:class:`~frac.sil.params.ParamsBlock` it runs a user's calibration like the SIL controller.
+:mod:`frac.hil.inprocess_ecu` makes it a node on a bus.
 """
 
 from __future__ import annotations
@@ -18,9 +20,11 @@ import can
 from frac.sil.library import CSignatures, SilError, declare_functions, load_library
 from frac.sil.params import ParamsBlock
 
-ABI_VERSION = 1
-TRIGGERS = {"lockstep": 0, "timer": 1}
+ABI_VERSION = 2
 CORNER_STATES = ("INIT", "OK", "FAULT")
+#: frac_app_fault_reason = the DBC value table of EcuStatus.Degrade*
+FAULT_REASONS = ("NONE", "TIMEOUT", "SENSOR_FAULT", "OUT_OF_RANGE", "BAD_FRAMES", "TOO_FAST", "IMPLAUSIBLE",
+                 "STUCK", "NOT_STARTED")
 MAX_PAYLOAD = 64
 
 #: the ``flags`` argument of frac_sil_ecu_on_frame / _tx_pop: FRAC_CAN_FLAG_* of firmware/include/frac_port.h
@@ -64,7 +68,7 @@ _ECU_SIGNATURES: CSignatures = {
     "frac_sil_ecu_abi_version": (_U32, []),
     "frac_sil_ecu_size": (ctypes.c_size_t, []),
     "frac_sil_ecu_tx_capacity": (_U32, []),
-    "frac_sil_ecu_init": (ctypes.c_bool, [_P, _P, _U32]),
+    "frac_sil_ecu_init": (ctypes.c_bool, [_P, _P, ctypes.c_uint64]),
     "frac_sil_ecu_on_frame": (None, [_P, _U32, _U32, ctypes.c_char_p, _U32, _U32]),
     "frac_sil_ecu_poll": (None, [_P, _U32]),
     "frac_sil_ecu_tick": (ctypes.c_bool, [_P, _U32]),
@@ -74,20 +78,29 @@ _ECU_SIGNATURES: CSignatures = {
     "frac_sil_ecu_counter_count": (_U32, []),
     "frac_sil_ecu_counter_name": (ctypes.c_char_p, [_U32]),
     "frac_sil_ecu_counter_value": (_U32, [_P, _U32]),
+    "frac_sil_ecu_counter_is_rejection": (_U32, [_U32]),
+    "frac_sil_ecu_constant_count": (_U32, []),
+    "frac_sil_ecu_constant_name": (ctypes.c_char_p, [_U32]),
+    "frac_sil_ecu_constant_value": (ctypes.c_int64, [_U32]),
+    "frac_sil_ecu_rx_id": (_U32, [_U32]),
     "frac_sil_ecu_corner_state": (_U32, [_P, _U32]),
+    "frac_sil_ecu_corner_reason": (_U32, [_P, _U32]),
+    "frac_sil_ecu_corner_force": (ctypes.c_int32, [_P, _U32]),
     "frac_sil_ecu_cycle_counter": (_U32, [_P]),
     "frac_sil_ecu_mode": (_U32, [_P]),
+    "frac_sil_ecu_tester_freshness": (ctypes.c_uint64, [_P]),
 }
 
 
 class InProcessEcu:
-    """One ECU application instance in this process (lockstep or timer trigger)."""
+    """One ECU application instance in this process; ``restored_freshness``: the TesterCmd freshness reservation
+    the ECU restarts from (0: a fresh key; as a bench without NVM)."""
 
     def __init__(
-        self, params: ParamsBlock | None = None, trigger: str = "lockstep", library: Path | None = None
+        self, params: ParamsBlock | None = None, library: Path | None = None, restored_freshness: int = 0
     ) -> None:
-        if trigger not in TRIGGERS:
-            raise InProcessEcuError(f"unknown ECU trigger {trigger!r}; choose one of {', '.join(TRIGGERS)}")
+        if not isinstance(restored_freshness, int) or not 0 <= restored_freshness < 1 << 64:
+            raise InProcessEcuError(f"restored_freshness {restored_freshness!r} is not an int in 0..2^64-1")
         lib = load_library(library)
         self._c = lib.cdll
         declare_functions(
@@ -103,21 +116,31 @@ class InProcessEcu:
         self._mem = (ctypes.c_uint64 * ((size + 7) // 8))()
         self._ptr = ctypes.addressof(self._mem)
         self._params = params  # the C struct keeps a pointer: keep the block alive
-        self._trigger = TRIGGERS[trigger]
+        self.restored_freshness = restored_freshness
         self._id = _U32()
         self._flags = _U32()
         self._data = (ctypes.c_uint8 * MAX_PAYLOAD)()
         self._pop_args = (self._ptr, ctypes.byref(self._id), ctypes.byref(self._flags), self._data)
-        self.counter_names = tuple(
-            self._c.frac_sil_ecu_counter_name(i).decode("ascii") for i in range(self._c.frac_sil_ecu_counter_count())
+        n_counters = self._c.frac_sil_ecu_counter_count()
+        self.counter_names = tuple(self._c.frac_sil_ecu_counter_name(i).decode("ascii") for i in range(n_counters))
+        #: the counters of rejected frames: each frame is in exactly one of them, or in rx_accepted
+        self.rejection_counters = tuple(
+            name for i, name in enumerate(self.counter_names) if self._c.frac_sil_ecu_counter_is_rejection(i)
         )
+        #: the application's documented limits (FRAC_APP_*, FRAC_OUTPUT_*) by C name
+        self.constants = {
+            self._c.frac_sil_ecu_constant_name(i).decode("ascii"): int(self._c.frac_sil_ecu_constant_value(i))
+            for i in range(self._c.frac_sil_ecu_constant_count())
+        }
+        #: the IDs of the application's rx table (what frac-ecu's kernel filter passes)
+        self.rx_ids = tuple(int(self._c.frac_sil_ecu_rx_id(i)) for i in range(self.constants["FRAC_APP_RX_MESSAGES"]))
         self.restarts = 0
         self.restart(first=True)
 
     def restart(self, first: bool = False) -> None:
         """Power-on: empty queue, application initialised (corners INIT, law FUZZY, counters 0)."""
         params = self._params.address if self._params is not None else None
-        if not self._c.frac_sil_ecu_init(self._ptr, params, self._trigger):
+        if not self._c.frac_sil_ecu_init(self._ptr, params, self.restored_freshness):
             raise InProcessEcuError("the ECU application refused its parameters (frac_app_init returned false)")
         if not first:
             self.restarts += 1
@@ -133,7 +156,7 @@ class InProcessEcu:
         self._c.frac_sil_ecu_poll(self._ptr, now_us & 0xFFFFFFFF)
 
     def tick(self, now_us: int) -> bool:
-        """Timer trigger: one control step with the latest samples; False in lockstep."""
+        """The port's periodic timer: one control step at ``now_us`` with the newest accepted samples."""
         return bool(self._c.frac_sil_ecu_tick(self._ptr, now_us & 0xFFFFFFFF))
 
     def pop_tx(self, timestamp: float = 0.0) -> list[can.Message]:
@@ -156,6 +179,19 @@ class InProcessEcu:
     def corner_states(self) -> tuple[str, str, str, str]:
         """Health of the four corners: ``INIT``, ``OK`` or ``FAULT``."""
         return tuple(CORNER_STATES[self._c.frac_sil_ecu_corner_state(self._ptr, i)] for i in range(4))  # type: ignore[return-value]
+
+    def corner_reasons(self) -> tuple[str, str, str, str]:
+        """The last fault reason of each corner (kept after a recovery): a name of :data:`FAULT_REASONS`."""
+        return tuple(FAULT_REASONS[self._c.frac_sil_ecu_corner_reason(self._ptr, i)] for i in range(4))  # type: ignore[return-value]
+
+    def corner_forces(self) -> tuple[int, int, int, int]:
+        """The forces last commanded (after the output stage), N."""
+        return tuple(int(self._c.frac_sil_ecu_corner_force(self._ptr, i)) for i in range(4))  # type: ignore[return-value]
+
+    @property
+    def tester_freshness(self) -> int:
+        """Freshness value of the last accepted TesterCmd."""
+        return int(self._c.frac_sil_ecu_tester_freshness(self._ptr))
 
     @property
     def cycle_counter(self) -> int:

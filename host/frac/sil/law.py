@@ -4,8 +4,12 @@
 :class:`~frac.controllers.base.Controller` interface: each period it quantises the float
 measurements to the DBC's raw integers exactly as the CAN harness does
 (:func:`frac.sil.quantise.quantise_sensors`), makes ONE C call for every car
-(``frac_sil_step_batch``), and returns the actuator frame's integer newtons as floats. The ECU
-calls the same ``frac_controller_step``, so the same raw frames give the same integers.
+(``frac_sil_step_batch``), passes the law's forces through the ECU's output stage
+(``frac_sil_output_step_batch``: the slew limit, and the ramps that follow a mode change or an
+adaptation reset, firmware/include/frac_output.h) and returns the actuator frame's integer newtons
+as floats. The ECU runs the same ``frac_controller_step`` and the same output stage, so the same raw
+frames and the same commands give the same integers. :meth:`FixedFracController.step_raw` is the
+law alone (for comparisons with other implementations of the law).
 """
 
 from __future__ import annotations
@@ -20,7 +24,7 @@ from frac.codegen.calibration_header import F
 from frac.controllers.base import Controller
 from frac.controllers.frac_law import MODES, resolve_mode
 from frac.corners import N_CORNERS
-from frac.sil.abi import SKIP_FIELDS, FracControllerStruct, FracCorner
+from frac.sil.abi import SKIP_FIELDS, FracControllerStruct, FracCorner, FracOutputState
 from frac.sil.library import CSignatures, SilError, SilLayoutError, SilLibrary, declare_functions, load_library
 from frac.sil.params import make_params
 from frac.sil.quantise import quantise_sensors
@@ -38,6 +42,9 @@ _LAW_SIGNATURES: CSignatures = {
     "frac_sil_fam_batch": (None, [_P, _P, _SZ, _P, _P]),
     "frac_sil_schedule_batch": (None, [_P, _P, _SZ, ctypes.c_int32, _P]),
     "frac_sil_params_check": (ctypes.c_uint32, [_P]),
+    "frac_sil_output_init_batch": (None, [_P, _SZ]),
+    "frac_sil_output_ramp_batch": (None, [_P, _SZ]),
+    "frac_sil_output_step_batch": (None, [_P, _SZ, _P, _P]),
 }
 
 
@@ -90,9 +97,14 @@ class FixedFracController(Controller):
         self._corners = self._view["corner"]  # structured (n_cars, 4)
         self._raw = np.zeros((self.n_cars, N_CORNERS, 3), dtype=np.int16)
         self._force_raw = np.zeros((self.n_cars, N_CORNERS), dtype=np.int16)
+        self._command = np.zeros((self.n_cars, N_CORNERS), dtype=np.int16)
         self._raw_ptr = self._raw.ctypes.data
         self._force_ptr = self._force_raw.ctypes.data
+        self._command_ptr = self._command.ctypes.data
+        self._outputs = (FracOutputState * (self.n_cars * N_CORNERS))()
+        self._outputs_ptr = ctypes.addressof(self._outputs)
         self.lib.cdll.frac_sil_init_batch(self._ctrl_ptr, self.n_cars, self.params.address)
+        self.lib.cdll.frac_sil_output_init_batch(self._outputs_ptr, self.n_cars * N_CORNERS)
         self.mode = ""
         self.set_mode(mode)
 
@@ -102,20 +114,26 @@ class FixedFracController(Controller):
         return self._ctrl_ptr
 
     def set_mode(self, mode: str) -> None:
-        """``"passive"``, ``"constant-gains"`` or ``"fuzzy"``; states are kept (bumpless)."""
+        """``"passive"``, ``"constant-gains"`` or ``"fuzzy"``; states are kept, the forces ramp to the new mode's
+        (as the ECU does on an authenticated TesterCmd)."""
         mode = resolve_mode(mode)
+        if self.mode and mode != self.mode:
+            self.lib.cdll.frac_sil_output_ramp_batch(self._outputs_ptr, self.n_cars * N_CORNERS)
         self.lib.cdll.frac_sil_set_mode_batch(self._ctrl_ptr, self.n_cars, MODES[mode])
         self.mode = mode
 
     def reset_adaptation(self) -> None:
-        """Tester command "reset adaptation": ρ̂ back to ρ̂(0), ∫|σ|dt to 0; filters kept."""
+        """Tester command "reset adaptation": ρ̂ back to ρ̂(0), ∫|σ|dt to 0; filters kept; the forces ramp."""
         self.lib.cdll.frac_sil_reset_adaptation_batch(self._ctrl_ptr, self.n_cars)
+        self.lib.cdll.frac_sil_output_ramp_batch(self._outputs_ptr, self.n_cars * N_CORNERS)
 
     def reset(self) -> None:
         self.lib.cdll.frac_sil_reset_batch(self._ctrl_ptr, self.n_cars)
+        self.lib.cdll.frac_sil_output_init_batch(self._outputs_ptr, self.n_cars * N_CORNERS)
 
     def step_raw(self, raw: np.ndarray) -> np.ndarray:
-        """One period from DBC raw integers ``(n_cars, 4, 3)``; returns the frames' newtons, int16 ``(n_cars, 4)``."""
+        """One period of the LAW ALONE from DBC raw integers ``(n_cars, 4, 3)`` (no output stage); returns its
+        newtons, int16 ``(n_cars, 4)``."""
         self._raw[...] = raw
         self.lib.cdll.frac_sil_step_batch(self._ctrl_ptr, self.n_cars, self._raw_ptr, self._force_ptr)
         return self._force_raw.copy()
@@ -126,7 +144,10 @@ class FixedFracController(Controller):
         self._check_shape(deflection_m, deflection_rate_m_s, upper_velocity_m_s)
         self._raw[...] = quantise_sensors(deflection_m, deflection_rate_m_s, upper_velocity_m_s)
         self.lib.cdll.frac_sil_step_batch(self._ctrl_ptr, self.n_cars, self._raw_ptr, self._force_ptr)
-        return self._force_raw.astype(np.float64)
+        self.lib.cdll.frac_sil_output_step_batch(
+            self._outputs_ptr, self.n_cars * N_CORNERS, self._force_ptr, self._command_ptr
+        )
+        return self._command.astype(np.float64)
 
     def diagnostics(self) -> dict[str, np.ndarray]:
         """σ, λ, K_D, ρ̂_d, unsaturated force, z, x̃, x̃̇, ẍ_r (last step) and ρ̂, each ``(n_cars, 4)``, physical units."""
