@@ -278,6 +278,7 @@ typedef struct {
     uint8_t sample_counter;   /**< E2E counter of `sample` */
     uint8_t e2e_step;         /**< worst E2E status since the previous step, 0xFF = no frame */
     uint8_t e2e_held;         /**< worst per-step E2E status since the previous EcuStatus */
+    uint8_t rejected_reason;  /**< frac_app_fault_reason of the last rejected frame since the last accepted one */
     bool has_sample;          /**< `sample` is valid */
     bool has_used;            /**< `used` is valid */
     bool fresh;               /**< a sample was accepted since the previous step */

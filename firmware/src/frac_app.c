@@ -302,6 +302,7 @@ static void reject(frac_app *app, const rx_check *chk, uint32_t *counter, frac_a
     if (e2e != FRAC_APP_E2E_VALID) {
         note_e2e(&app->corner[chk->corner], e2e);
     }
+    app->corner[chk->corner].rejected_reason = (uint8_t)reason;
     rx->bad_level = (uint8_t)((rx->bad_level + FRAC_APP_BAD_UP >= chk->bad_limit)
                                   ? chk->bad_limit
                                   : rx->bad_level + FRAC_APP_BAD_UP);
@@ -430,6 +431,7 @@ static bool on_sensor(frac_app *app, const rx_check *chk, const uint8_t *payload
     }
     c->sample = sf.sample;
     c->sample_counter = counter;
+    c->rejected_reason = (uint8_t)FRAC_APP_FAULT_NONE;
     c->sample_us = now_us;
     c->has_sample = true;
     rx->bad_level = (uint8_t)((rx->bad_level > FRAC_APP_BAD_DOWN) ? rx->bad_level - FRAC_APP_BAD_DOWN : 0u);
@@ -751,8 +753,9 @@ static void control_step(frac_app *app, uint32_t now_us)
         if (c->state == (uint8_t)FRAC_APP_CORNER_OK) {
             s = step_sample(app, c, i, now_us);
             if (s == NULL) {
-                /* no usable sample for a timeout: every new one came too fast, or none came */
-                corner_fault(app, i, c->suspect ? FRAC_APP_FAULT_TOO_FAST : FRAC_APP_FAULT_TIMEOUT);
+                /* no usable sample for a timeout: the reason is why the newer frames were refused */
+                corner_fault(app, i, (c->rejected_reason != (uint8_t)FRAC_APP_FAULT_NONE)
+                                         ? (frac_app_fault_reason)c->rejected_reason : FRAC_APP_FAULT_TIMEOUT);
             }
         }
         if (s != NULL) {

@@ -145,7 +145,13 @@ def message_load(message: Message, timing: BusTiming, force_classic: bool = Fals
     is_fd = message.is_fd and not force_classic
     if is_fd and timing.data_bps is None:
         raise BusLoadError(f"{message.name} is CAN FD but the timing has no data bit rate")
-    bits = fd_frame_bits(message.length) if is_fd else classic_frame_bits(message.length)
+    if is_fd:
+        bits = fd_frame_bits(message.length)
+    else:  # a payload beyond 8 bytes needs ceil(n / 8) classic frames (the comparison's what-if)
+        n_frames = -(-message.length // CLASSIC_MAX_BYTES)
+        last = message.length - CLASSIC_MAX_BYTES * (n_frames - 1)
+        one, tail = classic_frame_bits(CLASSIC_MAX_BYTES), classic_frame_bits(last)
+        bits = FrameBits((n_frames - 1) * one.nominal_bits + tail.nominal_bits, 0)
     brs = is_fd and uses_bit_rate_switch(message)
     return MessageLoad(message.name, message.frame_id, message.length, is_fd, period, bits,
                        bits.duration_us(timing, brs=brs))

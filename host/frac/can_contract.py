@@ -683,7 +683,8 @@ def encode_ecu_status(
         "KeyMissing": _flag(key_missing, "key_missing"),
     }  # fmt: skip
     rows = zip(CORNERS, _four(corner_fault, "corner_fault"), _four(force_saturated, "force_saturated"),
-               _four(e2e_status, "e2e_status"), _four(degrade, "degrade"), _four(ramp, "ramp"), strict=True)  # fmt: skip
+               _four(e2e_status, "e2e_status"), _four(degrade, "degrade"), _four(ramp, "ramp"),
+               strict=True)  # fmt: skip
     for c, fault, sat, e2e, why, on_ramp in rows:
         values[f"CornerFault{c}"] = _flag(fault, f"corner_fault {c}")
         values[f"ForceSat{c}"] = _flag(sat, f"force_saturated {c}")

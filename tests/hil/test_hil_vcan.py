@@ -89,7 +89,7 @@ def test_cli_on_vcan_writes_results_and_a_log_can_utils_read(results: Path) -> N
         assert (out / name).is_file(), name
     asc = subprocess.run(["log2asc", "-I", str(out / "bus.log"), CHANNEL], capture_output=True, text=True, check=True)
     frames = [ln for ln in asc.stdout.splitlines() if " CANFD " in ln]
-    assert len(frames) == 300 * 5 + 30 * 3 + 1, "4 sensor + 1 command per cycle, 3 status per 10, 1 TesterCmd"
+    assert len(frames) == 300 * 6 + 30 * 3 + 1, "4 sensor + TestClock + command per cycle, 3 status per 10, 1 TesterCmd"
 
 
 def _cli_error(args: list[str], capsys: pytest.CaptureFixture[str]) -> str:
@@ -110,7 +110,8 @@ def test_ecu_that_never_answers_is_a_timeout_naming_the_cycle(
     line = _cli_error(["--interface", "socketcan", "--channel", CHANNEL, "--external-ecu", "--response-timeout", "1",
                        "--out", str(results / "e2")], capsys)  # fmt: skip
     assert line.startswith("frac: error: no answer from the ECU for cycle 0 (t = 0.000 s)")
-    assert (results / "e2" / "bus.log").read_text().count(" T\n") == 4, "the cycle's 4 sensor frames are in the log"
+    logged = (results / "e2" / "bus.log").read_text().count(" T\n")
+    assert logged == 5, "the cycle's 4 sensor frames and its TestClock are in the log"
 
 
 def test_crashing_ecu_is_reported_and_results_so_far_are_kept(

@@ -36,7 +36,11 @@ def test_total_load_at_declared_rates_is_within_50_percent(db):
     loads = bl.bus_loads(db)
     total = bl.total_load(loads)
     assert total <= BUDGET, bl.busload_report(DBC_PATH)
-    assert total == pytest.approx(0.3361, abs=5e-4)  # 5 x 6.225 % at 1 kHz + 4 x 0.6225 % at 10 ms
+    # 6 x 6.225 % at 1 kHz (4 sensors, ActuatorCmd, the test bench's TestClock) + 2 x 0.8225 % (16-byte TesterCmd,
+    # EcuStatus at 10 ms) + 2 x 0.6225 % (EcuRhoHat, EcuRhoHatD)
+    assert total == pytest.approx(0.4024, abs=5e-4)
+    vehicle = [m for m in loads if m.name != "TestClock"]  # a vehicle bus carries no test clock
+    assert bl.total_load(vehicle) == pytest.approx(0.3402, abs=5e-4)
 
 
 def test_declared_timing_is_can_fd_1_mbit_4_mbit_with_brs(db):
@@ -51,7 +55,8 @@ def test_classic_8_byte_frame_is_135_bits_and_27_percent_of_500k_at_1khz():
 
 
 def test_classic_can_cannot_carry_the_1khz_loop_even_at_1_mbit(db):
-    fast = [m for m in bl.bus_loads(db, bl.BusTiming(1e6), force_classic=True) if m.period_ms == 1.0]
+    fast = [m for m in bl.bus_loads(db, bl.BusTiming(1e6), force_classic=True)
+            if m.period_ms == 1.0 and m.name != "TestClock"]  # fmt: skip
     assert len(fast) == 5
     assert bl.total_load(fast) == pytest.approx(0.675)
     assert bl.total_load(fast) > BUDGET
@@ -95,6 +100,12 @@ def test_spontaneous_tester_command_is_budgeted_at_its_minimum_gap(db):
     assert tester.period_ms == 10.0
 
 
+def test_16_byte_fd_frame_bits_by_phase():
+    bits = bl.fd_frame_bits(16)
+    assert (bits.nominal_bits, bits.data_bits) == (34, 5 + 128 + (22 + 128 - 1) // 4 - 4 + 4 + 17 + 6)
+    assert bits.duration_us(bl.BusTiming(1e6, 4e6)) == pytest.approx(82.25)
+
+
 def test_missing_bitrate_attribute_is_an_error():
     text = DBC_PATH.read_text(encoding="utf-8").replace('BA_ "BaudrateCANFD" 4000000;\n', "").replace(
         'BA_DEF_DEF_  "BaudrateCANFD" 4000000;\n', "").replace('BA_DEF_  "BaudrateCANFD" INT 1000000 8000000;\n', "")
@@ -107,5 +118,5 @@ def test_report_has_a_row_per_message_and_the_total(db):
     report = bl.busload_report(DBC_PATH)
     for m in db.messages:
         assert m.name in report
-    assert report.splitlines()[-1].split() == ["total", "33.61"]
+    assert report.splitlines()[-1].split() == ["total", "40.24"]
     assert "FD 1/4 Mbit/s" in report.splitlines()[0]

@@ -18,7 +18,7 @@ DBC_PATH = Path(__file__).resolve().parents[2] / "dbc" / "frac.dbc"
 DBC_TEXT = DBC_PATH.read_text(encoding="utf-8")
 EXPECTED_MESSAGES = {
     0x100: "ActuatorCmd", 0x110: "SensorFL", 0x111: "SensorFR", 0x112: "SensorRL", 0x113: "SensorRR",
-    0x200: "TesterCmd", 0x300: "EcuStatus", 0x301: "EcuRhoHat", 0x302: "EcuRhoHatD",
+    0x200: "TesterCmd", 0x300: "EcuStatus", 0x301: "EcuRhoHat", 0x302: "EcuRhoHatD", 0x7F0: "TestClock",
 }
 
 
@@ -35,7 +35,7 @@ def _broken(old: str, new: str) -> cantools.database.can.Database:
 # ---------------------------------------------------------------- structure
 
 
-def test_dbc_loads_in_strict_mode_with_the_nine_messages(db):
+def test_dbc_loads_in_strict_mode_with_the_ten_messages(db):
     assert {m.frame_id: m.name for m in db.messages} == EXPECTED_MESSAGES
     assert {n.name for n in db.nodes} == {
         "SENSOR_FL", "SENSOR_FR", "SENSOR_RL", "SENSOR_RR", "ECU",
@@ -64,12 +64,12 @@ def test_dbc_has_no_contract_violations(db):
          " SG_ Counter : 14|2@1+ (1,0) [0|3] \"\" TESTER\n SG_ Mode", "EcuStatus.Counter: must be unsigned"),
         (" SG_ Crc : 0|8@1+ (1,0) [0|255] \"\" ECU\n SG_ Counter : 8|4@1+ (1,0) [0|15] \"\" ECU\n SG_ ModeRequest",
          " SG_ Counter : 8|4@1+ (1,0) [0|15] \"\" ECU\n SG_ ModeRequest", "TesterCmd: no Crc signal"),
-        ("BO_ 770 EcuRhoHatD: 8 ECU", "BO_ 770 EcuRhoHatD: 12 ECU", "EcuRhoHatD: payload 12 bytes"),
+        ("BO_ 770 EcuRhoHatD: 8 ECU", "BO_ 770 EcuRhoHatD: 20 ECU", "EcuRhoHatD: payload 20 bytes"),
         ("BA_ \"GenMsgSendType\" BO_ 769 0;", "BA_ \"GenMsgSendType\" BO_ 769 2;",
          "EcuRhoHat: GenMsgSendType must be Cyclic or Spontaneous"),
     ],
     ids=["overlap", "no-cycle-time", "no-min-gap", "range-beyond-bits", "off-grid", "unsigned-negative-min",
-         "counter-moved", "crc-missing", "payload-12", "send-type"],
+         "counter-moved", "crc-missing", "payload-20", "send-type"],
 )
 def test_contract_check_catches_a_broken_dbc(old, new, expected):
     problems = cc.contract_violations(_broken(old, new))
@@ -88,7 +88,8 @@ def test_every_message_has_crc_in_byte0_and_counter_in_byte1_low_nibble(db):
         assert (crc.start, crc.length, crc.byte_order, crc.is_signed) == (0, 8, "little_endian", False), m.name
         assert (counter.start, counter.length, counter.byte_order, counter.is_signed) == (
             8, 4, "little_endian", False), m.name
-        assert m.length == 8 and m.is_fd and not m.is_extended_frame, m.name
+        assert m.length == (16 if m.name in ("TesterCmd", "EcuStatus") else 8), m.name
+        assert m.is_fd and not m.is_extended_frame, m.name
 
 
 def test_senders_and_receivers(db):
@@ -150,6 +151,17 @@ def test_mode_enum_matches_the_dbc_value_tables(db):
 
     assert {name: cc.Mode(value).name for name, value in MODES.items()} == {
         "passive": "PASSIVE", "constant-gains": "FRAC_CONSTANT_GAINS", "fuzzy": "FRAC_FUZZY"}
+
+
+def test_status_value_tables_are_the_python_names(db):
+    """The EcuStatus value tables (C: static-asserted against the ECU's enums) are the names frac.can_contract uses."""
+    status = db.get_message_by_name("EcuStatus")
+    tables = {"TesterVerdict": cc.TESTER_VERDICTS, "ModeReason": cc.MODE_REASONS,
+              **{f"E2eStatus{c}": cc.E2E_STATUSES for c in cc.CORNERS},
+              **{f"Degrade{c}": cc.DEGRADE_REASONS for c in cc.CORNERS}}
+    for signal, names in tables.items():
+        choices = status.get_signal_by_name(signal).choices
+        assert [str(choices[i]) for i in range(len(choices))] == list(names), signal
 
 
 def test_default_dbc_path_is_the_repository_file_and_env_override(monkeypatch, tmp_path):
@@ -227,10 +239,17 @@ def test_status_rho_and_tester_frames_round_trip():
     assert rho.values == pytest.approx((0.0, 25.0, 12.345, 1.0), abs=1e-9) and rho.crc_ok
     rho_d = cc.decode_rho_hat(cc.encode_rho_hat([40.25, 0.25, 0.0, 80.0], 4, d=True).data, d=True)
     assert rho_d.values == pytest.approx((40.25, 0.25, 0.0, 80.0), abs=1e-9) and rho_d.crc_ok
-    t = cc.decode_tester_command(cc.encode_tester_command(None, True, 15).data)
-    assert (t.mode, t.reset_adaptation, t.counter, t.crc_ok) == (None, True, 15, True)
-    t = cc.decode_tester_command(cc.encode_tester_command(cc.Mode.PASSIVE, False, 0).data)
-    assert (t.mode, t.reset_adaptation) == (cc.Mode.PASSIVE, False)
+    t = cc.decode_tester_command(cc.encode_tester_command(None, True, 15, 0x1234567).data)
+    assert (t.mode, t.reset_adaptation, t.counter, t.crc_ok, t.freshness) == (None, True, 15, True, 0x234567)
+    t = cc.decode_tester_command(cc.encode_tester_command(cc.Mode.PASSIVE, False, 0, 1).data)
+    assert (t.mode, t.reset_adaptation, len(t.tag)) == (cc.Mode.PASSIVE, False, 5)
+    fields = {"masquerade": True, "mode_reason": "TESTER_CMD", "tester_verdict": "REPLAY",
+              "e2e_status": ("VALID", "ERROR", "NOT_AVAILABLE", "REPEATED"),
+              "degrade": ("NONE", "STUCK", "TIMEOUT", "TOO_FAST"), "ramp": (False, True, True, False),
+              "freshness_latest": 0xFFFFFF, "tester_lockout": True, "key_missing": True}
+    s = cc.decode_ecu_status(cc.encode_ecu_status(cc.Mode.PASSIVE, [False] * 4, [False] * 4, 7, 1, **fields).data)
+    assert {k: getattr(s, k) for k in fields} == fields and s.crc_ok
+    assert cc.decode_test_clock(cc.encode_test_clock(2**32 + 5, 3).data) == (5, True)
 
 
 def test_encoded_frame_unpacks_and_converts_to_a_can_fd_message():
@@ -259,7 +278,7 @@ def test_counter_helpers_wrap_at_16():
         (lambda: cc.decode_actuator_frame(bytes(7)), "payload is 7 bytes"),
         (lambda: cc.decode_sensor_frame(0x100, bytes(8)), "not a sensor frame"),
         (lambda: cc.decode_sensor_frame(0x7FF, bytes(8)), "not in the contract DBC"),
-        (lambda: cc.encode_frame("TesterCmd", {"ModeRequest": 0}, 0), "missing signals ['ResetAdaptation']"),
+        (lambda: cc.encode_frame("TesterCmd", {"ModeRequest": 0}, 0), "missing signals ['Freshness', 'Mac', 'Reset"),
     ],
 )
 def test_bad_input_raises_one_line_value_error(call, message):

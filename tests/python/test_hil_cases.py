@@ -29,6 +29,8 @@ PERIOD_S = 1e-3
 TIMEOUT_STEPS = 3
 RECOVERY_FRAMES = 10
 STATUS_EVERY = 10
+RAMP_N = 200  # FRAC_OUTPUT_RAMP_N (firmware/include/frac_output.h): N per step on a ramp
+STUCK_STEPS = 25  # FRAC_APP_STUCK_STEPS
 FL, FR, RL, RR = range(4)
 
 _SIL_CACHE: dict[tuple[float, tuple[str, ...]], SimulationResult] = {}
@@ -46,6 +48,18 @@ def sil_run(cal: Calibration, duration_s: float, tester: Sequence[str] = ()) -> 
 
 def cycle(t_s: float) -> int:
     return round(t_s / PERIOD_S)
+
+
+def assert_ramps_to_zero(force: np.ndarray, start: int) -> int:
+    """From cycle ``start`` the force moves towards 0 N by at most RAMP_N per cycle, reaching 0 within 20 cycles;
+    returns the first cycle at 0 N."""
+    prev = force[start - 1]
+    for k in range(start, start + 21):
+        assert abs(force[k]) <= abs(prev) and abs(force[k] - prev) <= RAMP_N, f"cycle {k}: {prev} -> {force[k]} N"
+        if force[k] == 0:
+            return k
+        prev = force[k]
+    raise AssertionError(f"no 0 N within 20 cycles of {start}")
 
 
 def status_in(result: HilResult, first_cycle: int, end_cycle: int) -> list[Any]:
@@ -92,38 +106,52 @@ class HilBusCases:
     def test_tester_mode_change_and_reset_match_sil(self, calibration: Calibration) -> None:
         tester = ("0.3:mode=passive", "0.4:mode=fuzzy", "0.75:reset")
         hil = self.run(calibration, tester=tester)
-        sil = sil_run(calibration, self.duration_s, tester)
+        sil = sil_run(calibration, self.duration_s, tester)  # frac-fixed ramps on the same commands
         f_hil = hil.simulation.signals["force_commanded_n"][:, 0]
         assert np.array_equal(f_hil, sil.signals["force_commanded_n"][:, 0])
         untouched = sil_run(calibration, self.duration_s).signals["force_commanded_n"][:, 0]
         assert np.min(np.abs(untouched[cycle(0.3) : cycle(0.4)])) > 50.0, "without the tester the law pushes"
-        assert np.all(f_hil[cycle(0.3) : cycle(0.4)] == 0.0), "PASSIVE mode commands 0 N"
+        for j in range(4):  # PASSIVE: a ramp to 0 N (never a step), then 0 N
+            zero = assert_ramps_to_zero(hil.forces_raw[:, j], cycle(0.3))
+            assert np.all(hil.forces_raw[zero : cycle(0.4), j] == 0), "PASSIVE mode commands 0 N"
+        assert np.max(np.abs(np.diff(hil.forces_raw[cycle(0.4) - 1 : cycle(0.42)], axis=0))) <= RAMP_N, "ramp up"
         assert np.min(np.abs(f_hil[cycle(0.4) : cycle(0.45)])) > 50.0, "FUZZY again controls"
         modes = {r.cycle_counter: r.mode for r in hil.status}
         assert modes[cycle(0.3) + STATUS_EVERY] == 0 and modes[cycle(0.4) + STATUS_EVERY] == 2
+        (after_passive,) = status_in(hil, cycle(0.3) + 1, cycle(0.3) + STATUS_EVERY + 1)
+        assert after_passive.mode_reason == "TESTER_CMD" and after_passive.tester_verdict == "ACCEPTED"
+        assert any(after_passive.ramp), "the status shows the ramp"
+        around_reset = status_in(hil, cycle(0.75) - 9, cycle(0.75) + STATUS_EVERY + 1)
+        assert [r.adaptation_reset for r in around_reset] == [False, True]
         rho = {r.cycle_counter: max(r.rho_hat or (0,)) for r in hil.status}
         before, after = rho[cycle(0.75)], rho[cycle(0.75) + STATUS_EVERY]
         assert before >= 0.01 and after <= before / 2, f"rho_hat {before} before the reset, {after} after"
         assert hil.ecu_counters.get("tester_commands", 3) == 3
 
     # ------------------------------------------------------------------ documented reactions to faults
-    def test_dropped_corner_times_out_to_zero_and_recovers(self, calibration: Calibration) -> None:
+    # Virtual clock (docs/hil.md): cycle k's frames are stamped k*T, its step runs at (k+1)*T; a sample held for
+    # 2 steps is 3 ms old (used), for a 3rd 4 ms (> the 3 ms timeout). Every cycle brings exactly one command.
+
+    def test_dropped_corner_times_out_ramps_to_zero_and_recovers(self, calibration: Calibration) -> None:
         hil = self.run(calibration, faults=[f"drop:corner=FL,t={FAULT_START_S}-{FAULT_END_S}"])
         f = hil.forces_raw
         a, b = cycle(FAULT_START_S), cycle(FAULT_END_S)
-        assert np.all(f[a + TIMEOUT_STEPS : b + RECOVERY_FRAMES - 1, FL] == 0), "FL at 0 N from its timeout on"
-        assert np.all(f[a + 1 : a + TIMEOUT_STEPS, FL] != 0), "held sample for 2 missed steps"
+        assert np.all(hil.commands_per_cycle == 1), "one step per cycle whatever the faults: the ECU's own tick"
+        assert np.all(f[a : a + TIMEOUT_STEPS - 1, FL] == f[a - 1, FL]) and f[a - 1, FL] != 0, "2 held samples"
+        zero = assert_ramps_to_zero(f[:, FL], a + TIMEOUT_STEPS - 1)
+        assert np.all(f[zero : b + RECOVERY_FRAMES - 1, FL] == 0), "FL at 0 N until its 10th good frame"
         assert np.count_nonzero(f[b + RECOVERY_FRAMES - 1 : b + 100, FL]) >= 90, "FL controlled after 10 good frames"
+        assert np.all(np.abs(np.diff(f[b + RECOVERY_FRAMES - 2 : b + 30, FL])) <= RAMP_N), "and ramps back up"
         for j in (FR, RL, RR):
             assert np.count_nonzero(f[a:b, j]) >= 0.95 * (b - a), "the other corners keep controlling"
         during = status_in(hil, a + TIMEOUT_STEPS + STATUS_EVERY, b)
         assert during and all(r.corner_fault == (True, False, False, False) for r in during)
+        assert all(r.degrade[FL] == "TIMEOUT" and r.e2e_status[FL] == "NOT_AVAILABLE" for r in during)
         after = status_in(hil, b + RECOVERY_FRAMES + STATUS_EVERY, cycle(self.duration_s) + 1)
         assert after and not any(any(r.corner_fault) for r in after)
-        assert hil.commands_per_cycle[a] == 0 and hil.commands_per_cycle[a + TIMEOUT_STEPS] == 2
         self._assert_bounded(hil)
         counters = hil.ecu_counters or hil.reference_counters
-        assert counters["timeout"] == 1 and counters["corner_recoveries"] == 1
+        assert counters["timeout"] == 1 and counters["corner_recoveries"] == 1 and counters["held_samples"] == 2
 
     def test_two_bad_frames_are_bridged_by_held_samples(self, calibration: Calibration) -> None:
         s = cycle(FAULT_START_S)
@@ -133,18 +161,19 @@ class HilBusCases:
         assert counters["held_samples"] == 2
         assert np.all(hil.forces_raw[s - 1 : s + 40, RR] != 0)
         assert not any(r.corner_fault[RR] for r in hil.status)
+        assert any(r.e2e_status[RR] == "ERROR" for r in status_in(hil, s, s + STATUS_EVERY + 1))
 
     def test_three_consecutive_bad_frames_time_the_corner_out(self, calibration: Calibration) -> None:
-        # each rejected frame leaves RR's set incomplete: 3 missed steps = timeout (before the bucket's 4th)
+        # 2 held samples, the 3rd step without a valid frame is the timeout (before the bucket's 4th frame)
         s = cycle(FAULT_START_S)
         hil = self.run(calibration, faults=[f"bad_crc:corner=RR,cycles={s}-{s + 3}"])
         f = hil.forces_raw
         counters = hil.ecu_counters or hil.reference_counters
         assert counters["bad_crc"] == 3 and counters["timeout"] == 1 and counters["corner_faults"] == 1
-        assert f[s + 2, RR] != 0 and np.all(f[s + 3 : s + 3 + RECOVERY_FRAMES, RR] == 0)
-        # RR rejoins after its timeout one set late (it is last in bus order): recovered frame 10 is used
-        # in the next cycle's step
-        assert np.all(f[s + 3 + RECOVERY_FRAMES : s + 60, RR] != 0)
+        zero = assert_ramps_to_zero(f[:, RR], s + 2)
+        # RR resumes at s+3 (the first frame after the timeout resynchronises): its 10th good frame is s+12
+        assert np.all(f[zero : s + 3 + RECOVERY_FRAMES - 1, RR] == 0)
+        assert np.all(f[s + 3 + RECOVERY_FRAMES - 1 : s + 60, RR] != 0)
         assert counters["corner_recoveries"] == 1
         assert np.all(f[s : s + 40, FL] != 0), "the other corners keep controlling"
         self._assert_bounded(hil)
@@ -158,9 +187,11 @@ class HilBusCases:
         counters = hil.ecu_counters or hil.reference_counters
         assert counters["bad_crc"] == 7 and counters["timeout"] == 0 and counters["corner_faults"] == 1
         assert np.all(f[s:last_bad, RR] != 0)
-        assert np.all(f[last_bad + 1 : last_bad + 1 + RECOVERY_FRAMES - 1, RR] == 0)
+        zero = assert_ramps_to_zero(f[:, RR], last_bad)
+        assert np.all(f[zero : last_bad + RECOVERY_FRAMES, RR] == 0)
         assert np.all(f[last_bad + RECOVERY_FRAMES : s + 60, RR] != 0), "recovered on the 10th good frame"
-        assert any(r.corner_fault == (False, False, False, True) for r in status_in(hil, last_bad, last_bad + 20))
+        records = status_in(hil, last_bad, last_bad + 20)
+        assert any(r.corner_fault == (False, False, False, True) and r.degrade[RR] == "BAD_FRAMES" for r in records)
 
     def test_one_bad_frame_in_three_never_faults(self, calibration: Calibration) -> None:
         s = cycle(FAULT_START_S)
@@ -175,46 +206,54 @@ class HilBusCases:
                                             f"sensor_fault:corner=RL,cycles={k}-{k + 1}"])  # fmt: skip
         f = hil.forces_raw
         assert f[k - 1, FR] != 0 and f[k - 1, RL] != 0
-        # faulted by the first such frame; the 10th good frame after it (cycle k + 10) recovers the corner
-        assert np.all(f[k : k + RECOVERY_FRAMES, FR] == 0) and np.all(f[k : k + RECOVERY_FRAMES, RL] == 0)
-        assert np.all(f[k + RECOVERY_FRAMES : k + 40, FR] != 0) and np.all(f[k + RECOVERY_FRAMES : k + 40, RL] != 0)
+        # faulted by the first such frame (its step ramps down); the 10th good frame after it (cycle k + 10) recovers
+        for j in (FR, RL):
+            zero = assert_ramps_to_zero(f[:, j], k)
+            assert np.all(f[zero : k + RECOVERY_FRAMES, j] == 0) and np.all(f[k + RECOVERY_FRAMES : k + 40, j] != 0)
         assert np.all(f[k : k + 20, FL] != 0)
-        fault_bits = [r.corner_fault for r in status_in(hil, k + 1, k + STATUS_EVERY + 1)]
-        assert fault_bits == [(False, True, True, False)]
+        (record,) = status_in(hil, k + 1, k + STATUS_EVERY + 1)
+        assert record.corner_fault == (False, True, True, False)
+        assert record.degrade == ("NONE", "OUT_OF_RANGE", "SENSOR_FAULT", "NONE")
         counters = hil.ecu_counters or hil.reference_counters
         assert counters["out_of_range"] == 1 and counters["sensor_fault"] == 1
 
-    def test_duplicated_frames_fault_a_corner_at_the_7th_and_block_recovery(self, calibration: Calibration) -> None:
-        # good frame -1, duplicate (repeated counter) +2: level 2, 3, ..., 8 at the 7th duplicate
+    def test_duplicated_frames_are_too_fast_and_degrade_the_corner(self, calibration: Calibration) -> None:
+        # a copy 0 us after each frame: two senders on one ID. Neither frame of a pair is used (held samples), so the
+        # corner has no usable sample at its 3rd step: degraded TOO_FAST; back 10 good frames after the last copy
         s = cycle(FAULT_START_S)
         hil = self.run(calibration, faults=[f"duplicate:corner=FR,cycles={s}-{s + 21}"])
         f = hil.forces_raw
         counters = hil.ecu_counters or hil.reference_counters
-        assert counters["counter_repeated"] == 21 and counters["corner_faults"] == 1 and counters["timeout"] == 0
-        assert np.all(f[s : s + 6, FR] != 0) and np.all(f[s + 6 : s + 30, FR] == 0)
-        assert np.all(f[s + 30 : s + 60, FR] != 0), "10 good frames after the last duplicate recover FR"
+        assert counters["too_fast"] == 21 and counters["corner_faults"] == 1 and counters["timeout"] == 0
+        assert np.all(f[s : s + 2, FR] == f[s - 1, FR]), "the pair's sample is not trusted: held"
+        zero = assert_ramps_to_zero(f[:, FR], s + 2)
+        assert np.all(f[zero : s + 30, FR] == 0) and np.all(f[s + 30 : s + 60, FR] != 0)
         assert counters["corner_recoveries"] == 1
+        assert any(r.degrade[FR] == "TOO_FAST" for r in status_in(hil, s, s + 30))
 
     def test_frozen_counter_is_rejected_until_the_corner_times_out(self, calibration: Calibration) -> None:
         s = cycle(FAULT_START_S)
         hil = self.run(calibration, faults=[f"frozen_counter:corner=FL,cycles={s}-{s + 5}"])
         f = hil.forces_raw
         counters = hil.ecu_counters or hil.reference_counters
-        # 4 repeats rejected; the 3rd missed step times FL out; the 5th frame resynchronises (after a timeout
-        # any counter is accepted) and starts the 10 good frames of the recovery
+        # repeats rejected; the 3rd step without a valid frame times FL out; the 4th frozen frame resynchronises (after
+        # a timeout any counter is accepted), the 5th repeats it, then 10 good frames recover FL (cycle s + 14)
         assert counters["counter_repeated"] == 4 and counters["timeout"] == 1 and counters["corner_recoveries"] == 1
-        assert np.all(f[s + 3 : s + 13, FL] == 0) and np.all(f[s + 13 : s + 50, FL] != 0)
+        zero = assert_ramps_to_zero(f[:, FL], s + 2)
+        assert np.all(f[zero : s + 14, FL] == 0) and np.all(f[s + 14 : s + 50, FL] != 0)
+        (record,) = status_in(hil, s + 1, s + STATUS_EVERY + 1)  # steps of cycles s .. s+9: worst = NOT_AVAILABLE
+        assert record.e2e_status[FL] == "NOT_AVAILABLE" and record.degrade[FL] == "TIMEOUT"
 
-    def test_delayed_frames_delay_the_command_by_one_cycle_without_a_fault(self, calibration: Calibration) -> None:
+    def test_delayed_frames_are_used_one_period_late_without_a_fault(self, calibration: Calibration) -> None:
         a, b = cycle(FAULT_START_S), cycle(FAULT_END_S)
         hil = self.run(calibration, faults=[f"delay:corner=FL,cycles={a}-{b},by=1"])
         sil = sil_run(calibration, self.duration_s).signals["force_commanded_n"][:, 0]
-        n = hil.commands_per_cycle
-        assert n[a] == 0 and np.all(n[a + 1 : b] == 1) and n[b] == 2 and np.all(n[b + 1 :] == 1)
+        assert np.all(hil.commands_per_cycle == 1), "a late frame never runs or skips a step"
         assert np.array_equal(hil.forces_raw[:a], sil[:a])
-        assert np.array_equal(hil.forces_raw[a + 1], sil[a]), "the answer to cycle a's set, one cycle late"
         counters = hil.ecu_counters or hil.reference_counters
-        assert counters["corner_faults"] == 0 and counters["timeout"] == 0 and counters["lost_frames"] == 0
+        # cycle a has no FL frame (held); at b the last late frame and b's own arrive together: the 2nd is too fast
+        assert counters["held_samples"] == 1 and counters["too_fast"] == 1 and counters["suspect_samples"] == 1
+        assert counters["corner_faults"] == 0 and counters["timeout"] == 0
 
     def test_wrong_length_frames_are_rejected_and_bridged(self, calibration: Calibration) -> None:
         s = cycle(FAULT_START_S)
@@ -223,13 +262,19 @@ class HilBusCases:
         assert counters["wrong_length"] == 2 and counters["corner_faults"] == 0 and counters["held_samples"] == 2
         assert np.all(hil.forces_raw[s : s + 20, RL] != 0)
 
-    def test_frozen_sensor_is_not_detected_but_the_ride_stays_bounded(self, calibration: Calibration) -> None:
-        # the ECU has no plausibility check: a stuck in-range sensor keeps being used (docs/hil.md)
+    def test_frozen_sensor_is_detected_as_stuck_while_the_others_move(self, calibration: Calibration) -> None:
+        # the three values bit-identical while another corner moves >= 0.1 m/s for 25 steps: STUCK, ramped to 0 N,
+        # no recovery while frozen (docs/ecu.md, plausibility)
+        s = cycle(FAULT_START_S)
         hil = self.run(calibration, faults=[f"freeze:corner=FL,t={FAULT_START_S}-{self.duration_s}"])
+        f = hil.forces_raw
         counters = hil.ecu_counters or hil.reference_counters
-        assert counters["corner_faults"] == 0 and not any(r.corner_fault[FL] for r in hil.status)
-        sil = sil_run(calibration, self.duration_s).signals["force_commanded_n"][:, 0]
-        assert not np.array_equal(hil.forces_raw[cycle(FAULT_START_S) :], sil[cycle(FAULT_START_S) :])
+        assert counters["stuck"] == 1 and counters["corner_faults"] == 1 and counters["corner_recoveries"] == 0
+        detected = s + STUCK_STEPS
+        assert np.all(f[s:detected, FL] != 0), "a constant reading is not stuck at once"
+        zero = assert_ramps_to_zero(f[:, FL], detected)
+        assert np.all(f[zero:, FL] == 0)
+        assert all(r.degrade[FL] == "STUCK" for r in status_in(hil, detected + STATUS_EVERY, cycle(self.duration_s)))
         self._assert_bounded(hil)
 
     def test_flood_of_unrelated_ids_changes_nothing(self, calibration: Calibration) -> None:
@@ -250,6 +295,83 @@ class HilBusCases:
         assert hil.harness["ecu_kills"] == 1 and hil.harness["ecu_restarts"] == 1
         assert hil.harness["actuator_timeouts"] == 1
         self._assert_bounded(hil)
+
+    # ------------------------------------------------------------------ attacks (docs/security.md)
+
+    def test_rate_flood_on_one_id_never_steps_faster_and_degrades_only_that_corner(
+        self, calibration: Calibration
+    ) -> None:
+        s = cycle(FAULT_START_S)
+        hil = self.run(calibration, faults=[f"rate_flood:corner=FL,cycles={s}-{s + 20},per_cycle=4"])
+        f = hil.forces_raw
+        counters = hil.ecu_counters or hil.reference_counters
+        assert np.all(hil.commands_per_cycle == 1), "4 frames per period on FL: still one step per period"
+        assert counters["too_fast"] == 3 * 20 and counters["corner_faults"] == 1
+        zero = assert_ramps_to_zero(f[:, FL], s + 2)
+        assert np.all(f[zero : s + 20, FL] == 0)
+        for j in (FR, RL, RR):
+            assert np.all(f[s : s + 40, j] != 0), "the other corners are not touched"
+        assert all(r.degrade[j] == "NONE" for r in hil.status for j in (FR, RL, RR))
+
+    def test_forged_sensor_frame_racing_the_genuine_one_is_never_used(self, calibration: Calibration) -> None:
+        # a plausible forged RR frame (0.3 mm off) with the right counter before each genuine one: the pair is too
+        # close, neither sample is used, RR degrades TOO_FAST at its 3rd step; the forged values never reach the law
+        s = cycle(FAULT_START_S)
+        hil = self.run(calibration, faults=[f"forged_sensor:corner=RR,cycles={s}-{s + 10},offset=0.0003"])
+        f = hil.forces_raw
+        counters = hil.ecu_counters or hil.reference_counters
+        assert counters["too_fast"] == 10 and counters["implausible_step"] + counters["implausible_rate"] == 0
+        assert np.all(f[s : s + 2, RR] == f[s - 1, RR]), "held, not the forged sample"
+        zero = assert_ramps_to_zero(f[:, RR], s + 2)
+        assert np.all(f[zero : s + 10, RR] == 0)
+
+    def test_implausible_alternating_deflection_gives_no_chatter(self, calibration: Calibration) -> None:
+        # issue 10: +-0.16 m every 1 ms gave +-2 kN at 500 Hz. Now rejected as implausible: 2 held samples, then no
+        # usable sample for the timeout (the reason: IMPLAUSIBLE), FL ramps down and never back up while it lasts
+        s = cycle(FAULT_START_S)
+        hil = self.run(calibration, faults=[f"implausible:corner=FL,cycles={s}-{s + 60}"])
+        f = hil.forces_raw[:, FL]
+        counters = hil.ecu_counters or hil.reference_counters
+        assert counters["implausible_step"] >= 30 and counters["corner_faults"] == 1
+        assert np.all(f[s : s + 2] == f[s - 1]), "held, the implausible sample never used"
+        zero = assert_ramps_to_zero(f, s + 2)
+        assert all(r.degrade[FL] == "IMPLAUSIBLE" for r in status_in(hil, s + STATUS_EVERY, s + 60))
+        assert np.all(f[zero : s + 60] == 0)
+        assert np.max(np.abs(np.diff(f[s - 1 : s + 60]))) <= RAMP_N
+
+    def test_forged_commands_change_nothing_and_lock_the_command_out(self, calibration: Calibration) -> None:
+        # a node without the key asks for PASSIVE every 7 ms: each is verified (BAD_MAC), the 8th locks TesterCmd out
+        # for 1 s (the 9th and 10th are refused unverified); asked every 1 ms, only the first is verified at all
+        hil = self.run(calibration, faults=["forged_command:t=0.3-0.37,mode=passive,every=7",
+                                            "forged_command:t=0.6-0.65,mode=passive"])  # fmt: skip
+        sil = sil_run(calibration, self.duration_s)
+        assert np.array_equal(hil.simulation.signals["force_commanded_n"], sil.signals["force_commanded_n"])
+        counters = hil.ecu_counters or hil.reference_counters
+        assert counters["tester_bad_mac"] == 8 and counters["tester_lockouts"] == 1
+        assert counters["tester_locked_out"] == 2 + 1 and counters["too_fast"] == 49
+        assert counters["tester_commands"] == 0
+        verdicts = {r.tester_verdict for r in status_in(hil, cycle(0.3), cycle(0.38))}
+        assert {"BAD_MAC", "LOCKED_OUT"} <= verdicts and all(r.mode == 2 for r in hil.status)
+        assert any(r.tester_lockout for r in status_in(hil, cycle(0.35), cycle(0.38)))
+
+    def test_replayed_and_stale_commands_are_refused(self, calibration: Calibration) -> None:
+        tester = ("0.3:mode=passive", "0.4:mode=fuzzy")
+        hil = self.run(calibration, tester=tester, faults=["replay:t=0.5", "replay:t=0.6,frame=first"])
+        sil = sil_run(calibration, self.duration_s, tester)
+        assert np.array_equal(hil.simulation.signals["force_commanded_n"], sil.signals["force_commanded_n"])
+        counters = hil.ecu_counters or hil.reference_counters
+        assert counters["tester_replay"] == 1 and counters["tester_stale"] == 1 and counters["tester_commands"] == 2
+        assert {"REPLAY", "STALE"} <= {r.tester_verdict for r in hil.status}
+        assert hil.status[-1].mode == 2 and hil.status[-1].mode_reason == "TESTER_CMD"
+
+    def test_masquerade_of_the_ecus_own_id_is_counted_and_flagged(self, calibration: Calibration) -> None:
+        hil = self.run(calibration, faults=["masquerade:t=0.3-0.31,id=0x100"])
+        sil = sil_run(calibration, self.duration_s)
+        assert np.array_equal(hil.simulation.signals["force_commanded_n"], sil.signals["force_commanded_n"])
+        counters = hil.ecu_counters or hil.reference_counters
+        assert counters["masquerade"] == 10
+        flagged = [r.cycle_counter for r in hil.status if r.masquerade]
+        assert flagged == [cycle(0.31), cycle(0.31) + STATUS_EVERY][: len(flagged)] and flagged
 
     @staticmethod
     def _assert_bounded(hil: HilResult) -> None:

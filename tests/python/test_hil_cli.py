@@ -45,7 +45,7 @@ def test_default_run_writes_the_layout_of_frac_simulate(tmp_path: Path, capsys: 
                               ("tyre_load.png", (11, 6.5)), ("ecu_status.png", (11, 8))):  # fmt: skip
         assert matplotlib.image.imread(out / png).shape[:2] == (round(h_in * 110), round(w_in * 110)), png
     hil = json.loads((out / "hil.json").read_text())
-    assert hil["harness"]["logged_frames"] == 700 * 5 + 70 * 3 == len((out / "bus.log").read_text().splitlines())
+    assert hil["harness"]["logged_frames"] == 700 * 6 + 70 * 3 == len((out / "bus.log").read_text().splitlines())
 
 
 def test_frac_compare_sees_no_difference_to_the_sil_run(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
@@ -71,7 +71,7 @@ def test_bus_log_is_read_by_cantools_and_can_utils(tmp_path: Path) -> None:
     assert dec.stdout.count("EcuStatus(") == 2 and "Mode: FRAC_FUZZY" in dec.stdout
     if shutil.which("log2asc"):
         asc = subprocess.run(["log2asc", "-I", str(log), "vcan0"], capture_output=True, text=True, check=True)
-        assert sum(" CANFD " in ln for ln in asc.stdout.splitlines()) == 20 * 5 + 2 * 3
+        assert sum(" CANFD " in ln for ln in asc.stdout.splitlines()) == 20 * 6 + 2 * 3
 
 
 @pytest.mark.parametrize(("fmt", "reader"), [("asc", can.ASCReader), ("blf", can.BLFReader)])
@@ -79,8 +79,8 @@ def test_asc_and_blf_logs_hold_every_frame(tmp_path: Path, fmt: str, reader: typ
     out = tmp_path / fmt
     assert cli.main(["hil", "--duration", "0.05", "--out", str(out), "--quiet", "--no-plots", "--log-format", fmt]) == 0
     frames = list(reader(str(out / f"bus.{fmt}")))
-    assert len(frames) == 50 * 5 + 5 * 3
-    assert {m.arbitration_id for m in frames} == {0x100, 0x110, 0x111, 0x112, 0x113, 0x300, 0x301, 0x302}
+    assert len(frames) == 50 * 6 + 5 * 3  # 4 sensors, the TestClock, the command; status triples
+    assert {m.arbitration_id for m in frames} == {0x100, 0x110, 0x111, 0x112, 0x113, 0x300, 0x301, 0x302, 0x7F0}
 
 
 def test_csv_time_series(tmp_path: Path) -> None:
@@ -129,7 +129,8 @@ def test_ecu_that_never_answers_keeps_the_log_and_partial_results(
                                             "ActuatorCmd within 0.2 s; is an ECU running on vcan0?")  # fmt: skip
     hil = json.loads((tmp_path / "hil.json").read_text())
     assert hil["completed_cycles"] == 0 and hil["error"].startswith("no answer from the ECU for cycle 0")
-    assert len((tmp_path / "bus.log").read_text().splitlines()) == 4, "cycle 0's sensor frames were logged"
+    logged = len((tmp_path / "bus.log").read_text().splitlines())
+    assert logged == 5, "cycle 0's sensor frames and its TestClock were logged"
 
 
 def test_sigterm_keeps_the_cycles_done_and_exits_130(tmp_path: Path) -> None:

@@ -4,8 +4,6 @@ Encoding itself is frac.can_contract's (tests/python/test_dbc.py, test_codec_vec
 
 from __future__ import annotations
 
-import re
-
 import can
 import pytest
 
@@ -15,7 +13,9 @@ from frac.crc8 import frame_crc
 from frac.hil.frames import (
     ACTUATOR_ID,
     CONTRACT_IDS,
+    ECU_RX_IDS,
     SENSOR_IDS,
+    TEST_CLOCK_ID,
     TESTER_ID,
     SensorValues,
     StatusAssembler,
@@ -55,8 +55,9 @@ def test_ids_are_the_dbcs() -> None:
     db = cc.load_database()
     assert {m.name: m.frame_id for m in db.messages} == {
         "ActuatorCmd": ACTUATOR_ID, **{f"Sensor{c}": i for c, i in SENSOR_IDS.items()}, "TesterCmd": TESTER_ID,
-        "EcuStatus": 0x300, "EcuRhoHat": 0x301, "EcuRhoHatD": 0x302}  # fmt: skip
+        "EcuStatus": 0x300, "EcuRhoHat": 0x301, "EcuRhoHatD": 0x302, "TestClock": TEST_CLOCK_ID}  # fmt: skip
     assert {m.frame_id for m in db.messages} == CONTRACT_IDS
+    assert TEST_CLOCK_ID not in ECU_RX_IDS, "a production ECU must never receive the test clock"
 
 
 def test_every_frame_carries_its_crc_in_byte_0() -> None:
@@ -65,12 +66,15 @@ def test_every_frame_carries_its_crc_in_byte_0() -> None:
 
 
 def test_ecu_port_filter_mirrors_frac_ecu() -> None:
-    # frac_socketcan.c: {0x110, EFF|0x7FC} and {0x200, EFF|SFF_MASK}; RTR passes; error frames enabled
-    src = (REPO_ROOT / "firmware/ports/linux/frac_socketcan.c").read_text()
-    assert re.search(r"FRAC_CAN_SENSOR_FL_FRAME_ID, CAN_EFF_FLAG \| 0x7FCu", src)
-    assert re.search(r"FRAC_CAN_TESTER_CMD_FRAME_ID, CAN_EFF_FLAG \| CAN_SFF_MASK", src)
+    """frac-ecu installs one exact filter per row of the application's rx table (frac_app_rx_id): the harness's
+    filter is that table, read back from the C library; RTR passes, error frames are enabled."""
+    src = (REPO_ROOT / "firmware/ports/linux/frac_ecu_main.c").read_text()
+    assert "ids[n] = frac_app_rx_id(n)" in src
+    from frac.sil.ecu import InProcessEcu
+
+    assert frozenset(InProcessEcu().rx_ids) == ECU_RX_IDS
     passes = {i for i in range(0x800) if ecu_port_accepts(can.Message(arbitration_id=i, is_extended_id=False))}
-    assert passes == {0x110, 0x111, 0x112, 0x113, 0x200}
+    assert passes == {0x110, 0x111, 0x112, 0x113, 0x200, 0x100, 0x300, 0x301, 0x302}
     assert not ecu_port_accepts(can.Message(arbitration_id=0x110, is_extended_id=True))
     assert ecu_port_accepts(can.Message(arbitration_id=0x111, is_extended_id=False, is_remote_frame=True))
     assert ecu_port_accepts(can.Message(arbitration_id=0x555, is_error_frame=True))

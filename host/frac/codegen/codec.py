@@ -70,12 +70,10 @@ def _c_name(message_name: str) -> str:
 
 
 def contract_block(dbc: Path = DBC) -> str:
-    """``FRAC_CAN_<MSG>_RESERVED_BITS {...}`` per received message, ``FRAC_CAN_<MSG>_MIN_GAP_MS`` per spontaneous one."""
-    import cantools
+    """``FRAC_CAN_<MSG>_RESERVED_BITS {...}`` per received message, ``..._MIN_GAP_MS`` per spontaneous one."""
+    from frac.can_contract import load_database, message_period_ms, signal_bits
 
-    from frac.can_contract import message_period_ms, signal_bits
-
-    db = cantools.database.load_file(str(dbc), database_format="dbc", strict=True)
+    db = load_database(dbc)
     lines = ["/* Reserved bits of each received message: 1 = no signal of the DBC uses the bit; a frame with any",
              " * of them set is rejected (generated from the DBC by python -m frac.codegen.codec). */"]
     for message in db.messages:

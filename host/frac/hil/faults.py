@@ -27,6 +27,7 @@ Attacks (a node on the bus that should not be sending what it sends, docs/securi
     implausible:corner=FL,t=1-1.2,amplitude=0.16 FL's Deflection alternates +-0.16 m from frame to frame
     forged_command:t=1-1.1,mode=passive          TesterCmd asking for PASSIVE, MAC made with a wrong key
     replay:t=1.5                                 the last TesterCmd sent before 1.5 s, sent again
+    replay:t=1.5,frame=first                     the run's first TesterCmd, sent again (a stale command)
     masquerade:t=1-1.1,id=0x100                  frames on the ECU's own ActuatorCmd ID (CRC and counter valid)
 
 Windows: ``t=A-B`` in seconds of simulated time, or ``cycles=A-B`` (control cycle indices), the
@@ -46,8 +47,8 @@ from dataclasses import dataclass, field
 import can
 
 from frac import can_contract as cc
-from frac.controllers.frac_law import MODES, resolve_mode
 from frac.controllers.base import ControllerError
+from frac.controllers.frac_law import MODES, resolve_mode
 from frac.crc8 import frame_crc
 from frac.hil.errors import SpecError
 from frac.hil.frames import (
@@ -82,7 +83,8 @@ FAULT_KINDS: dict[str, tuple[str, dict[str, str]]] = {
                     "(default amplitude: the declared bound)", {"signal": "Deflection", "amplitude": ""}),
     "forged_command": ("a TesterCmd asking for `mode` every cycle, its MAC made with a wrong key",
                        {"mode": "passive"}),
-    "replay": ("the last TesterCmd sent before the cycle is sent again (once per cycle of the window)", {}),
+    "replay": ("the `frame` (last or first) TesterCmd sent before the cycle is sent again, each cycle of the window",
+               {"frame": "last"}),
     "masquerade": ("`per_cycle` frames on the ECU's own transmit ID `id`, with a valid CRC and counter",
                    {"id": "0x100", "per_cycle": "1"}),
 }
@@ -192,11 +194,14 @@ class Fault:
             self.float_option("offset" if self.kind == "forged_sensor" else "amplitude")
         elif self.kind == "forged_command":
             self.command_mode()
+        elif self.kind == "replay" and self.option("frame") not in ("last", "first"):
+            raise SpecError(f"fault replay: frame={self.option('frame')!r}; choose last or first")
         elif self.kind == "masquerade":
             self.int_option("per_cycle", 1, 1000)
             if self.int_option("id", 0, 0x7FF) not in ECU_TX_IDS:
                 ids = ", ".join(f"0x{i:X}" for i in ECU_TX_IDS)
-                raise SpecError(f"fault masquerade: id={self.option('id')} is not one of the ECU's transmit IDs ({ids})")
+                raise SpecError(f"fault masquerade: id={self.option('id')} is not one of the ECU's transmit IDs "
+                                f"({ids})")
 
     def out_of_range_value(self) -> float:
         signal = self.option("signal")
@@ -224,7 +229,8 @@ class Fault:
         try:
             return cc.Mode(MODES[resolve_mode(self.option("mode"))])
         except ControllerError:
-            raise SpecError(f"fault forged_command: mode={self.option('mode')!r}; choose one of {', '.join(MODES)}") from None
+            choices = ", ".join(MODES)
+            raise SpecError(f"fault forged_command: mode={self.option('mode')!r}; choose one of {choices}") from None
 
     def flood_ids(self) -> tuple[int, ...]:
         text = self.option("ids")
@@ -347,6 +353,7 @@ class FaultInjector:
         self.attack_frames = 0
         self._windows = [a.cycles for a in self._active]
         self._last_tester: can.Message | None = None
+        self._first_tester: can.Message | None = None
         self._masquerade_counter = 0
         self._forged_freshness = 1 << 40  # far ahead of any tester: a forger does not know the freshness
 
@@ -408,8 +415,9 @@ class FaultInjector:
                 out.append(tester_frame(a.fault.command_mode(), False, self._forged_freshness % 16,
                                         self._forged_freshness, FORGER_KEY))  # fmt: skip
             elif kind == "replay":
-                if self._last_tester is not None:
-                    out.append(copy_message(self._last_tester))
+                recorded = self._first_tester if a.fault.option("frame") == "first" else self._last_tester
+                if recorded is not None:
+                    out.append(copy_message(recorded))
                 else:
                     a.applied -= 1  # nothing recorded yet: nothing sent
             else:
@@ -454,6 +462,7 @@ class FaultInjector:
         """What goes on the bus for one encoded frame of ``corner`` (None: TesterCmd) in cycle ``k``."""
         if corner is None:
             self._last_tester = msg  # what a replay sends
+            self._first_tester = self._first_tester or msg
         for a in self._matching("bad_crc", k, corner):
             if a.selects(k):
                 crc_broken = bytearray(msg.data)

@@ -109,7 +109,7 @@ def tester_frame(
     return cc.encode_tester_command(mode, reset_adaptation, counter, freshness, key=key).to_can_message()
 
 
-def test_clock_frame(time_us: int, counter: int) -> can.Message:
+def virtual_clock_frame(time_us: int, counter: int) -> can.Message:
     """TEST ONLY: the TestClock frame of a virtual-clock bench (one control step at ``time_us``)."""
     return cc.encode_test_clock(time_us, counter).to_can_message()
 

@@ -59,7 +59,7 @@ from frac.hil.frames import (
     actuator_command,
     forces_raw,
     sensor_frame,
-    test_clock_frame,
+    virtual_clock_frame,
 )
 from frac.hil.latency import RealTimeMonitor, RealTimeReport
 from frac.hil.tester import Tester
@@ -244,7 +244,7 @@ class PlantNode:
             # the ECU's step of this cycle, at the end of its period: frames of cycle k are stamped with the time
             # of the previous step, k*T, and the step that uses them runs at (k+1)*T (docs/hil.md, "Virtual clock")
             tick_us = round((k + 1) * self.period_s * 1e6)
-            frames.append(test_clock_frame(tick_us, self._clock_counter))
+            frames.append(virtual_clock_frame(tick_us, self._clock_counter))
             self._clock_counter = counter_next(self._clock_counter)
         return frames
 
