@@ -3,9 +3,9 @@
 #
 #   bash tests/hil/run-hil-tests.sh [PYTEST_ARG...]
 #
-# 1. On the host: build frac-ecu (CMake, build/host), libfrac_sil.so (build/sil) and the numba cache
+# 1. On the host: build frac-ecu (CMake, build/host), libfrac_sil.so (build/sil), tests/hil/attack_vcan.c and the numba cache
 #    (generic CPU, in the results folder), so nothing is compiled inside the VM; the paths go in as
-#    FRAC_ECU, FRAC_SIL_LIBRARY, NUMBA_CACHE_DIR (with NUMBA_CPU_NAME=generic).
+#    FRAC_ECU, FRAC_SIL_LIBRARY, FRAC_ATTACK_VCAN, NUMBA_CACHE_DIR (with NUMBA_CPU_NAME=generic).
 # 2. ONE tests/hil/run-vcan.sh call (one VM boot where the kernel has no vcan) running ONE pytest
 #    session over tests/hil/test_hil_vcan.py (PYTEST_ARG... are appended, e.g. -k realtime).
 # 3. Verdict: the session must have written its marker $RESULTS/hil-vcan-session.json with a real
@@ -51,8 +51,13 @@ EOF
 ) || fail "building frac-ecu / libfrac_sil.so / the numba cache failed (see above)"
 FRAC_ECU=$(sed -n 1p <<<"$paths")
 FRAC_SIL_LIBRARY=$(sed -n 2p <<<"$paths")
-export FRAC_ECU FRAC_SIL_LIBRARY
-say "frac-ecu $FRAC_ECU, SIL library $FRAC_SIL_LIBRARY, numba cache $NUMBA_CACHE_DIR (ready in $(($(date +%s) - t0)) s)"
+# the attack tool of the vcan tests (C: timed work in the VM must not be Python), built here too
+FRAC_ATTACK_VCAN=$RESULTS/attack_vcan
+cc -O2 -std=c99 -Ifirmware/include -Ifirmware/generated tests/hil/attack_vcan.c firmware/src/frac_e2e.c \
+    firmware/src/frac_aes.c firmware/src/frac_cmac.c firmware/src/frac_secoc.c firmware/keys/frac_secoc_dev_key.c \
+    -o "$FRAC_ATTACK_VCAN" || fail "building tests/hil/attack_vcan.c failed"
+export FRAC_ECU FRAC_SIL_LIBRARY FRAC_ATTACK_VCAN
+say "frac-ecu $FRAC_ECU, SIL library $FRAC_SIL_LIBRARY, attack tool $FRAC_ATTACK_VCAN, numba cache $NUMBA_CACHE_DIR (ready in $(($(date +%s) - t0)) s)"
 
 # ---------------------------------------------------------------- 2. one VM (or host) run, one pytest session
 tests/hil/run-vcan.sh --fd --results "$RESULTS" --timeout "${FRAC_HIL_TIMEOUT:-780}" -- \

@@ -145,3 +145,106 @@ def test_realtime_on_vcan_reports_latency_jitter_and_misses(calibration: Calibra
         assert r.latency.n == r.cycles - r.missing_commands, "every cycle is answered in time, late or never"
         assert r.latency.median_ms <= r.latency.p99_ms <= r.latency.max_ms
         figures[f"realtime_scale_{scale:g}"] = r.as_dict()
+
+
+# ------------------------------------------------------------------ attacks on frac-ecu itself (C, timed in the VM)
+
+ATTACK_SOURCES = ("tests/hil/attack_vcan.c", "firmware/src/frac_e2e.c", "firmware/src/frac_aes.c",
+                  "firmware/src/frac_cmac.c", "firmware/src/frac_secoc.c", "firmware/keys/frac_secoc_dev_key.c")
+
+
+@pytest.fixture(scope="session")
+def attack_tool(results: Path) -> Path:
+    """tests/hil/attack_vcan.c, built on the host by run-hil-tests.sh (FRAC_ATTACK_VCAN) or here with cc."""
+    built = os.environ.get("FRAC_ATTACK_VCAN")
+    if built and Path(built).is_file():
+        return Path(built)
+    out = results / "attack_vcan"
+    root = Path(__file__).resolve().parents[2]
+    subprocess.run(["cc", "-O2", "-std=c99", f"-I{root / 'firmware/include'}", f"-I{root / 'firmware/generated'}",
+                    *(str(root / s) for s in ATTACK_SOURCES), "-o", str(out)], check=True)  # fmt: skip
+    return out
+
+
+def _attack(tool: Path, scenario: str, *ecu_args: str) -> tuple[dict[str, Any], dict[str, int]]:
+    """Start frac-ecu (production tick unless told otherwise), run one scenario, stop it: (tool's JSON, counters)."""
+    import json
+
+    from frac.hil.ecu_process import EcuProcess, find_ecu
+
+    ecu = EcuProcess(find_ecu(), CHANNEL, ready_timeout_s=20.0, extra_args=ecu_args)
+    ecu.start()
+    try:
+        out = subprocess.run([str(tool), CHANNEL, scenario], capture_output=True, text=True, timeout=240, check=True)
+    finally:
+        counters = ecu.close()
+    return json.loads(out.stdout.strip().splitlines()[-1]), counters
+
+
+def test_frac_ecu_steps_on_its_own_tick_and_a_flood_of_1000_frames_gives_no_extra_command(
+    attack_tool: Path, figures: dict[str, Any]
+) -> None:
+    doc, c = _attack(attack_tool, "rate")
+    figures["attack_rate"] = {**doc, "ecu_ticks": c.get("ticks"), "deadline_misses": c.get("port.deadline_misses")}
+    # 300 periods of >= 1 ms: one command per ms of the ECU's clock (VM scheduling: +-40 %), never per frame
+    assert 0.6 * doc["phase_a_ms"] <= doc["cmds_a"] <= 1.4 * doc["phase_a_ms"] + 5
+    # issue 10: 1000 valid FL frames in 1 ms gave 1000 ActuatorCmds; now the tick's count over the window
+    assert doc["cmds_flood"] <= doc["flood_window_ms"] * 1.4 + 5 and doc["cmds_flood"] < 200
+    assert c["too_fast"] >= 900 and c["rx_frames"] >= 4 * 520 + 1000
+    assert doc["degrade_seen"][0] & (1 << 5), "FL degraded TOO_FAST"
+    assert c["tester_commands"] == 0 and c["masquerade"] == 0
+
+
+def test_frac_ecu_acts_only_on_authentic_fresh_commands(attack_tool: Path) -> None:
+    doc, c = _attack(attack_tool, "tester")
+    assert doc["passive_after_cmd"] == 1 and doc["passive_after_replay"] == 0 and doc["passive_after_forgery"] == 0
+    assert doc["mode_after_burst"] == 2 and doc["mode_reason_last"] == 1 and doc["devkey_seen"] == 1
+    assert c["tester_commands"] == 3 and c["tester_stale"] == 1 and c["tester_bad_mac"] == 1
+    assert c["too_fast"] >= 99, "100 commands microseconds apart: one verified"
+    verdicts = {"ACCEPTED": 1, "TOO_FAST": 3, "BAD_MAC": 8, "STALE": 10}
+    assert all(doc["verdict_seen"] & (1 << v) for v in verdicts.values()), doc["verdict_seen"]
+
+
+def test_frac_ecu_flags_a_masquerade_of_its_own_id(attack_tool: Path) -> None:
+    doc, c = _attack(attack_tool, "masquerade")
+    assert c["masquerade"] == 20 and doc["masquerade_seen"] >= 1
+
+
+def test_frac_ecu_counts_frames_the_kernel_dropped(attack_tool: Path, figures: dict[str, Any]) -> None:
+    _, c = _attack(attack_tool, "overflow", "--rcvbuf", "4096")
+    figures["rx_queue_dropped"] = c["port.rx_queue_dropped"]
+    assert c["port.rx_queue_dropped"] > 0, "SO_RXQ_OVFL drops were never counted before issue 10"
+    assert c["port.rx_frames"] + c["port.rx_queue_dropped"] <= 20000 + 4 * 60 + 10
+    assert c["port.rx_kernel_timestamps"] == c["port.rx_frames"]
+
+
+def test_frac_ecu_test_virtual_clock_steps_only_on_testclock(attack_tool: Path) -> None:
+    doc, c = _attack(attack_tool, "virtual", "--test-virtual-clock")
+    assert doc["one_cmd_per_tick"] == 1 and doc["cmds_flood"] == 0
+    assert c["port.test_clock_frames"] == 50 and c["ticks"] == 50
+
+
+def test_frac_ecu_reopens_a_lost_interface_and_refuses_a_classic_one(results: Path) -> None:
+    """Link supervision (docs/ecu.md section 5): down/up is counted and survived; a classic-MTU interface is exit 2."""
+    import time
+
+    from frac.hil.ecu_process import EcuProcess, find_ecu
+
+    ecu = EcuProcess(find_ecu(), CHANNEL, ready_timeout_s=20.0)
+    ecu.start()
+    try:
+        time.sleep(0.3)
+        subprocess.run(["ip", "link", "set", CHANNEL, "down"], check=True)
+        time.sleep(0.3)
+        subprocess.run(["ip", "link", "set", CHANNEL, "up"], check=True)
+        time.sleep(2.0)
+    finally:
+        c = ecu.close()
+    assert c["port.link_lost"] >= 1 and c["port.reopened"] >= 1 and c["ticks"] > 100
+    subprocess.run(["ip", "link", "add", "dev", "fraccl0", "type", "vcan"], check=True)
+    try:
+        subprocess.run(["ip", "link", "set", "fraccl0", "up"], check=True)
+        res = subprocess.run([str(find_ecu()), "--channel", "fraccl0"], capture_output=True, text=True, timeout=20)
+        assert res.returncode == 2 and "is not CAN FD" in res.stderr
+    finally:
+        subprocess.run(["ip", "link", "del", "fraccl0"], check=False)

@@ -4,13 +4,14 @@
 # argument parsing, the raw socket, the clock and the main loop; every check
 # and decision is in the portable frac_core (firmware/src/frac_app.c).
 #
-#   frac-ecu --channel vcan0 [--timer] [--quiet]        (docs/ecu.md)
+#   frac-ecu --channel vcan0 [--test-virtual-clock] [--freshness-store FILE] [--rcvbuf BYTES] [--quiet]
+#   (docs/ecu.md; the control step runs from its own 1 ms tick unless --test-virtual-clock, a TEST mode)
 #
 # Tests (no SocketCAN needed):
 #   frac_ecu_usage               bad arguments: exit 2 with a one-line message
 #   frac_ecu_missing_interface   --channel of a non-existent interface: exit 2, "no such CAN interface"
-# On a vcan0 (tests/hil/run-vcan.sh --fd -- python3 firmware/ports/linux/smoke_ecu.py --ecu <path>)
-# smoke_ecu.py checks the ECU end to end.
+# On a vcan0 the HIL stage (tests/hil/run-hil-tests.sh: tests/hil/test_hil_vcan.py with the C attack tool
+# tests/hil/attack_vcan.c) checks it end to end.
 
 add_executable(frac-ecu frac_ecu_main.c frac_socketcan.c ${FRAC_DEV_KEY_SOURCES})
 target_link_libraries(frac-ecu PRIVATE frac_core)
