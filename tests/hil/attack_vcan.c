@@ -1,22 +1,28 @@
 /*
  * attack_vcan.c - the attacks of issue 10 against a running frac-ecu on a SocketCAN vcan, in C.
  *
- * Usage: attack_vcan IFACE SCENARIO
+ * Usage: attack_vcan IFACE SCENARIO [TIME_SCALE]
  *
  * The tool is the car's sensors, the tester and an attacker on the bus at once; frac-ecu runs on its own
  * 1 ms tick (the production arrangement) or, for the "virtual" scenario, with --test-virtual-clock.
+ * TIME_SCALE (default 1) paces the sensor periods at 1 ms / TIME_SCALE of wall time, for a frac-ecu
+ * started with --test-time-scale TIME_SCALE: under qemu TCG (the CI VM) neither process can hold 1 ms,
+ * so the tests run both at 0.1 (10 ms periods); the mechanisms are the production ones.
  * Python inside the test VM is ~20x slower than C (docs/hil.md), so everything timed is done here; the
  * pytest side (tests/hil/test_hil_vcan.py) starts frac-ecu, runs one scenario, stops frac-ecu and judges
  * the JSON line this tool prints together with frac-ecu's counters.
  *
  * Scenarios:
- *   rate      300 ms of plausible sensor sets (one every >= 1 ms, never two closer: no catch-up bursts),
- *             then 1000 valid FL frames as fast as the socket takes them, then 200 ms of sets:
+ *   rate      150 periods of plausible sensor sets (one every >= 1 ms, never two closer: no catch-up bursts),
+ *             then 1000 valid FL frames as fast as the socket takes them, then 100 periods of sets:
  *             ActuatorCmds counted per phase (the ECU's tick, not the frames, sets the rate), and the
  *             EcuStatus degradation reasons seen.
  *   tester    authenticated TesterCmds (the library's SecOC sender, development key): PASSIVE, FUZZY; a
  *             replay, a forgery, 100 commands 1 us apart; the modes and verdicts EcuStatus shows.
  *   masquerade  20 frames on ActuatorCmd's ID: EcuStatus.Masquerade seen.
+ *   sensor    a forged FL frame (plausible, the right counter) racing each genuine one for 10 periods, then,
+ *             after FL recovered, +-0.16 m on FL every period for 60 periods (issue 10: +-2 kN chatter):
+ *             the FL force steps of the ActuatorCmds, the E2E states and degradation reasons EcuStatus shows.
  *   overflow  20000 frames back to back (a reader with a small SO_RCVBUF must drop some: SO_RXQ_OVFL).
  *   virtual   frac-ecu --test-virtual-clock: 50 sets each closed by a TestClock frame -> exactly one
  *             ActuatorCmd per TestClock; 1000 FL frames without a TestClock -> none.
@@ -46,6 +52,8 @@
 
 #define STATUS_MAX 512
 
+static double g_period_s = 0.001; /* one sensor period of wall time: 1 ms / TIME_SCALE */
+
 typedef struct {
     int fd;
     uint8_t counter[4];
@@ -58,9 +66,16 @@ typedef struct {
     uint32_t mode_reason_last;
     uint32_t degrade_seen[4]; /* bit r: DegradeXX == r seen */
     uint32_t verdict_seen;    /* bit v: TesterVerdict == v seen */
+    uint32_t verdict_last;
     uint32_t passive_seen;
     uint32_t devkey_seen;
     uint64_t freshness_last;
+    uint32_t e2e_seen[4];     /* bit e: E2eStatusXX == e seen */
+    int32_t offset[4];        /* added to the plausible deflection (raw) */
+    int track;                /* track the FL force steps of the ActuatorCmds */
+    int32_t fl_last;
+    uint32_t fl_valid;
+    int32_t fl_max_step;      /* max |ForceFL(k) - ForceFL(k-1)| while tracking, N */
 } bus;
 
 static double now_s(void)
@@ -114,7 +129,15 @@ static uint64_t le_bits(const uint8_t *d, unsigned start, unsigned len)
 static void observe(bus *b, const struct canfd_frame *f)
 {
     if (f->can_id == FRAC_CAN_ACTUATOR_CMD_FRAME_ID) {
+        uint64_t raw = le_bits(f->data, 12u, 13u);
+        const int32_t fl = (int32_t)raw - ((raw & 0x1000u) ? 0x2000 : 0);
         ++b->cmds;
+        if (b->track && b->fl_valid) {
+            const int32_t step = (fl > b->fl_last) ? fl - b->fl_last : b->fl_last - fl;
+            b->fl_max_step = (step > b->fl_max_step) ? step : b->fl_max_step;
+        }
+        b->fl_last = fl;
+        b->fl_valid = 1u;
     } else if (f->can_id == FRAC_CAN_ECU_STATUS_FRAME_ID && f->len == FRAC_CAN_ECU_STATUS_LENGTH &&
                f->data[0] == frac_e2e_frame_crc(FRAC_CAN_ECU_STATUS_FRAME_ID, f->data, f->len)) {
         unsigned c;
@@ -124,30 +147,37 @@ static void observe(bus *b, const struct canfd_frame *f)
         b->masquerade_seen += (uint32_t)le_bits(f->data, 14u, 1u);
         b->devkey_seen |= (uint32_t)le_bits(f->data, 15u, 1u);
         b->mode_reason_last = (uint32_t)le_bits(f->data, 56u, 2u);
-        b->verdict_seen |= 1u << le_bits(f->data, 60u, 4u);
+        b->verdict_last = (uint32_t)le_bits(f->data, 60u, 4u);
+        b->verdict_seen |= 1u << b->verdict_last;
         for (c = 0u; c < 4u; ++c) {
+            b->e2e_seen[c] |= 1u << le_bits(f->data, 64u + 8u * c, 3u);
             b->degrade_seen[c] |= 1u << le_bits(f->data, 67u + 8u * c, 4u);
         }
         b->freshness_last = le_bits(f->data, 96u, 24u);
     }
 }
 
-/* Read and observe everything pending, waiting at most `wait_s`. */
+/* Read and observe everything that arrives for `wait_s` (the whole time: callers pace the bus with it). */
 static void drain(bus *b, double wait_s)
 {
     const double end = now_s() + wait_s;
     for (;;) {
         struct pollfd p = { b->fd, POLLIN, 0 };
         const double left = end - now_s();
+        struct timespec ts;
         struct canfd_frame f;
-        if (poll(&p, 1, (left > 0) ? (int)(left * 1000.0) : 0) <= 0) {
+        if (left <= 0.0) {
+            while (recv(b->fd, &f, sizeof f, MSG_DONTWAIT) > 0) {
+                observe(b, &f);
+            }
             return;
         }
-        while (recv(b->fd, &f, sizeof f, MSG_DONTWAIT) > 0) {
-            observe(b, &f);
-        }
-        if (now_s() >= end) {
-            return;
+        ts.tv_sec = (time_t)left;
+        ts.tv_nsec = (long)((left - (double)ts.tv_sec) * 1e9);
+        if (ppoll(&p, 1, &ts, NULL) > 0) {
+            while (recv(b->fd, &f, sizeof f, MSG_DONTWAIT) > 0) {
+                observe(b, &f);
+            }
         }
     }
 }
@@ -176,18 +206,41 @@ static void put_le16(uint8_t *p, int32_t v)
     p[1] = (uint8_t)(u >> 8);
 }
 
-/* The corner's plausible sample of period k (0.2 mm per ms, rate 0.2 m/s consistent), counter given. */
-static void sensor(bus *b, unsigned corner, uint8_t counter)
+/* One sealed sensor frame with the given raw signals. */
+static void sensor_raw(bus *b, unsigned corner, uint8_t counter, int32_t defl, int32_t rate, int32_t acc)
+{
+    uint8_t d[8] = { 0 };
+    d[1] = (uint8_t)(counter & 0x0Fu);
+    put_le16(&d[2], defl);
+    put_le16(&d[4], rate);
+    put_le16(&d[6], acc);
+    (void)frac_e2e_seal((uint16_t)(FRAC_CAN_SENSOR_FL_FRAME_ID + corner), d, 8u);
+    send_frame(b, FRAC_CAN_SENSOR_FL_FRAME_ID + corner, d, 8u);
+}
+
+/* The corner's plausible deflection of period k (0.2 mm per ms, rate 0.2 m/s consistent). */
+static int32_t plausible_defl(const bus *b, unsigned corner)
 {
     const uint32_t phase = (b->k + 37u * corner) % 400u;
     const int32_t tri = (phase < 200u) ? (int32_t)phase : 400 - (int32_t)phase;
-    uint8_t d[8] = { 0 };
-    d[1] = (uint8_t)(counter & 0x0Fu);
-    put_le16(&d[2], 40 * tri - 4000);
-    put_le16(&d[4], (phase < 200u) ? 2000 : -2000);
-    put_le16(&d[6], (int32_t)((b->k * 7u + corner * 331u) % 2000u) - 1000);
-    (void)frac_e2e_seal((uint16_t)(FRAC_CAN_SENSOR_FL_FRAME_ID + corner), d, 8u);
-    send_frame(b, FRAC_CAN_SENSOR_FL_FRAME_ID + corner, d, 8u);
+    return 40 * tri - 4000;
+}
+
+static int32_t plausible_rate(const bus *b, unsigned corner)
+{
+    return (((b->k + 37u * corner) % 400u) < 200u) ? 2000 : -2000;
+}
+
+static int32_t plausible_acc(const bus *b, unsigned corner)
+{
+    return (int32_t)((b->k * 7u + corner * 331u) % 2000u) - 1000;
+}
+
+/* The corner's plausible sample of period k, counter given. */
+static void sensor(bus *b, unsigned corner, uint8_t counter)
+{
+    sensor_raw(b, corner, counter, plausible_defl(b, corner) + b->offset[corner], plausible_rate(b, corner),
+               plausible_acc(b, corner));
 }
 
 static void sensor_set(bus *b)
@@ -206,7 +259,7 @@ static void periods(bus *b, unsigned n)
     unsigned i;
     for (i = 0u; i < n; ++i) {
         sensor_set(b);
-        drain(b, 0.001);
+        drain(b, g_period_s);
     }
 }
 
@@ -228,7 +281,7 @@ static void scenario_rate(bus *b)
     periods(b, 20); /* warm-up */
     b->cmds = 0u;
     t0 = now_s();
-    periods(b, 300);
+    periods(b, 150);
     t1 = now_s();
     cmds_a = b->cmds;
     b->cmds = 0u;
@@ -237,14 +290,15 @@ static void scenario_rate(bus *b)
         b->counter[0] = (uint8_t)((b->counter[0] + 1u) & 0x0Fu);
     }
     t2 = now_s();
-    drain(b, 0.005);
+    drain(b, 5.0 * g_period_s);
     t3 = now_s();
     cmds_flood = b->cmds;
-    periods(b, 200);
+    periods(b, 100);
     (void)d;
-    printf("{\"scenario\": \"rate\", \"phase_a_ms\": %.1f, \"cmds_a\": %u, \"flood_frames\": 1000, \"flood_ms\": %.2f, "
-           "\"flood_window_ms\": %.2f, \"cmds_flood\": %u, ",
-           1e3 * (t1 - t0), cmds_a, 1e3 * (t2 - t1), 1e3 * (t3 - t1), cmds_flood);
+    printf("{\"scenario\": \"rate\", \"period_ms\": %.3f, \"phase_a_periods\": 150, \"phase_a_ms\": %.1f, "
+           "\"cmds_a\": %u, \"flood_frames\": 1000, \"flood_ms\": %.2f, \"flood_window_ms\": %.2f, "
+           "\"cmds_flood\": %u, ",
+           1e3 * g_period_s, 1e3 * (t1 - t0), cmds_a, 1e3 * (t2 - t1), 1e3 * (t3 - t1), cmds_flood);
     print_common(b);
     printf("}\n");
 }
@@ -275,6 +329,7 @@ static void scenario_tester(bus *b)
     const frac_secoc_store none = { NULL, NULL };
     uint8_t passive[16], fuzzy[16], forged[16], burst[16];
     uint32_t passive_after_cmd, passive_after_replay, passive_after_forgery, mode_after_burst, n;
+    uint32_t mode_after[5], verdict_after[5];
     if (frac_secoc_key_load(&key, &frac_secoc_dev_key) != FRAC_SECOC_OK ||
         frac_secoc_tx_init(&tx, &key, &cfg, none, 0u) != FRAC_SECOC_OK) {
         fputs("attack_vcan: key\n", stderr);
@@ -285,27 +340,40 @@ static void scenario_tester(bus *b)
     send_frame(b, FRAC_CAN_TESTER_CMD_FRAME_ID, passive, 16u);
     periods(b, 40);
     passive_after_cmd = (b->mode_last == 0u);
+    mode_after[0] = b->mode_last;
+    verdict_after[0] = b->verdict_last;
     tester_frame(&tx, 2u, 1u, fuzzy);
     send_frame(b, FRAC_CAN_TESTER_CMD_FRAME_ID, fuzzy, 16u);
     periods(b, 40);
+    mode_after[1] = b->mode_last;
+    verdict_after[1] = b->verdict_last;
     send_frame(b, FRAC_CAN_TESTER_CMD_FRAME_ID, passive, 16u); /* a recorded PASSIVE: stale */
     periods(b, 40);
     passive_after_replay = (b->mode_last == 0u);
+    mode_after[2] = b->mode_last;
+    verdict_after[2] = b->verdict_last;
     tester_frame(&tx, 0u, 2u, forged);
     forged[13] ^= 0x10u; /* one MAC bit: a forgery */
     (void)frac_e2e_seal(FRAC_CAN_TESTER_CMD_FRAME_ID, forged, 16u);
     send_frame(b, FRAC_CAN_TESTER_CMD_FRAME_ID, forged, 16u);
     periods(b, 40);
     passive_after_forgery = (b->mode_last == 0u);
+    mode_after[3] = b->mode_last;
+    verdict_after[3] = b->verdict_last;
     for (n = 0u; n < 100u; ++n) { /* 100 authentic commands back to back (us apart): one is verified */
         tester_frame(&tx, (uint8_t)((n % 2u) ? 0u : 2u), (uint8_t)n, burst);
         send_frame(b, FRAC_CAN_TESTER_CMD_FRAME_ID, burst, 16u);
     }
     periods(b, 40);
     mode_after_burst = b->mode_last;
+    mode_after[4] = b->mode_last;
+    verdict_after[4] = b->verdict_last;
     printf("{\"scenario\": \"tester\", \"passive_after_cmd\": %u, \"passive_after_replay\": %u, "
-           "\"passive_after_forgery\": %u, \"mode_after_burst\": %u, ",
-           passive_after_cmd, passive_after_replay, passive_after_forgery, mode_after_burst);
+           "\"passive_after_forgery\": %u, \"mode_after_burst\": %u, \"mode_after\": [%u, %u, %u, %u, %u], "
+           "\"verdict_after\": [%u, %u, %u, %u, %u], ",
+           passive_after_cmd, passive_after_replay, passive_after_forgery, mode_after_burst, mode_after[0],
+           mode_after[1], mode_after[2], mode_after[3], mode_after[4], verdict_after[0], verdict_after[1],
+           verdict_after[2], verdict_after[3], verdict_after[4]);
     print_common(b);
     printf("}\n");
 }
@@ -336,6 +404,41 @@ static void scenario_overflow(bus *b)
     }
     periods(b, 50);
     printf("{\"scenario\": \"overflow\", \"sent\": 20000, ");
+    print_common(b);
+    printf("}\n");
+}
+
+static void scenario_sensor(bus *b)
+{
+    unsigned i;
+    int32_t forced_step, forced_end;
+    periods(b, 50); /* start-up ramp */
+    for (i = 0u; i < 10u; ++i) { /* a forged FL frame (0.3 mm off, the right counter) just before the genuine one */
+        sensor_raw(b, 0u, b->counter[0], plausible_defl(b, 0u) + 60, plausible_rate(b, 0u), plausible_acc(b, 0u));
+        periods(b, 1);
+    }
+    periods(b, 150); /* FL recovers: 10 good frames, then the ramp up */
+    b->track = 1;
+    for (i = 0u; i < 60u; ++i) { /* +-0.16 m every period on FL, rate 0: implausible */
+        const int32_t defl = (i % 2u) ? -32000 : 32000;
+        unsigned c;
+        sensor_raw(b, 0u, b->counter[0], defl, 0, plausible_acc(b, 0u));
+        for (c = 1u; c < 4u; ++c) {
+            sensor(b, c, b->counter[c]);
+        }
+        for (c = 0u; c < 4u; ++c) {
+            b->counter[c] = (uint8_t)((b->counter[c] + 1u) & 0x0Fu);
+        }
+        ++b->k;
+        drain(b, g_period_s);
+    }
+    forced_step = b->fl_max_step;
+    forced_end = b->fl_last;
+    b->track = 0;
+    periods(b, 20);
+    printf("{\"scenario\": \"sensor\", \"fl_max_step_implausible\": %d, \"fl_force_end_implausible\": %d, "
+           "\"e2e_seen\": [%u, %u, %u, %u], ",
+           (int)forced_step, (int)forced_end, b->e2e_seen[0], b->e2e_seen[1], b->e2e_seen[2], b->e2e_seen[3]);
     print_common(b);
     printf("}\n");
 }
@@ -382,9 +485,17 @@ static void scenario_virtual(bus *b)
 int main(int argc, char **argv)
 {
     bus b;
-    if (argc != 3) {
-        fputs("usage: attack_vcan IFACE rate|tester|masquerade|overflow|virtual\n", stderr);
+    if (argc != 3 && argc != 4) {
+        fputs("usage: attack_vcan IFACE rate|tester|masquerade|sensor|overflow|virtual [TIME_SCALE]\n", stderr);
         return 2;
+    }
+    if (argc == 4) {
+        const double scale = atof(argv[3]);
+        if (!(scale >= 0.1 && scale <= 10.0)) {
+            fputs("attack_vcan: TIME_SCALE must be in [0.1, 10]\n", stderr);
+            return 2;
+        }
+        g_period_s = 0.001 / scale;
     }
     if (open_bus(argv[1], &b) != 0) {
         return 1;
@@ -397,6 +508,8 @@ int main(int argc, char **argv)
         scenario_masquerade(&b);
     } else if (strcmp(argv[2], "overflow") == 0) {
         scenario_overflow(&b);
+    } else if (strcmp(argv[2], "sensor") == 0) {
+        scenario_sensor(&b);
     } else if (strcmp(argv[2], "virtual") == 0) {
         scenario_virtual(&b);
     } else {

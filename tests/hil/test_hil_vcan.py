@@ -4,11 +4,12 @@ Run through the runner, which provides vcan0 (here or in a VM); one pytest sessi
 
     tests/hil/run-vcan.sh --fd -- python -m pytest -q tests/hil          (tests/hil/run-hil-tests.sh does this)
 
-:class:`TestVcanBus` runs every case of tests/python/test_hil_cases.py (bit-identity with SIL, the
-ECU's reactions to faults) on vcan0. The other tests check what only a real bus has: the virtual
-and the SocketCAN runs give the same frames and the same bus log, the CLI's error exits, and the
-real-time figures (recorded in the session marker, asserted only as bookkeeping: inside a VM nothing
-is real time).
+:class:`TestVcanBus` runs the shared cases of tests/python/test_hil_cases.py (bit-identity with SIL, the
+ECU's reactions to faults) on vcan0; the attacks of issue 10 are made in C by tests/hil/attack_vcan.c
+against frac-ecu on its own clock (the ``test_frac_ecu_*`` tests). The other tests check what only a
+real bus has: the virtual and the SocketCAN runs give the same frames and the same bus log, the CLI's
+error exits, and the real-time figures (recorded in the session marker, asserted only as bookkeeping:
+inside a VM nothing is real time).
 """
 
 from __future__ import annotations
@@ -166,31 +167,45 @@ def attack_tool(results: Path) -> Path:
     return out
 
 
+#: frac-ecu's clock and the tool's sensor periods, x wall time: under qemu TCG (the CI VM) neither process holds a
+#: 1 ms period, so both run at 0.1 (10 ms periods; frac-ecu --test-time-scale); on a host with vcan at 1
+_IN_VM = os.environ.get("FRAC_VCAN_PATH") == "vm"
+ATTACK_SCALE = float(os.environ.get("FRAC_ATTACK_TIME_SCALE", "0.1" if _IN_VM else "1"))
+
+
 def _attack(tool: Path, scenario: str, *ecu_args: str) -> tuple[dict[str, Any], dict[str, int]]:
-    """Start frac-ecu (production tick unless told otherwise), run one scenario, stop it: (tool's JSON, counters)."""
+    """Start frac-ecu (its own tick unless told otherwise), run one scenario, stop it: (tool's JSON, counters)."""
     import json
 
     from frac.hil.ecu_process import EcuProcess, find_ecu
 
+    scaled = ATTACK_SCALE != 1.0 and "--test-virtual-clock" not in ecu_args
+    if scaled:
+        ecu_args = (*ecu_args, "--test-time-scale", repr(ATTACK_SCALE))
     ecu = EcuProcess(find_ecu(), CHANNEL, ready_timeout_s=20.0, extra_args=ecu_args)
     ecu.start()
     try:
-        out = subprocess.run([str(tool), CHANNEL, scenario], capture_output=True, text=True, timeout=240, check=True)
+        cmd = [str(tool), CHANNEL, scenario, *([repr(ATTACK_SCALE)] if scaled else [])]
+        out = subprocess.run(cmd, capture_output=True, text=True, timeout=240, check=True)
     finally:
         counters = ecu.close()
-    return json.loads(out.stdout.strip().splitlines()[-1]), counters
+    doc = json.loads(out.stdout.strip().splitlines()[-1])
+    print(f"attack_vcan {scenario} (time scale {ATTACK_SCALE:g}):", doc, {k: v for k, v in counters.items() if v})
+    return doc, counters
 
 
 def test_frac_ecu_steps_on_its_own_tick_and_a_flood_of_1000_frames_gives_no_extra_command(
     attack_tool: Path, figures: dict[str, Any]
 ) -> None:
     doc, c = _attack(attack_tool, "rate")
-    figures["attack_rate"] = {**doc, "ecu_ticks": c.get("ticks"), "deadline_misses": c.get("port.deadline_misses")}
-    # 300 periods of >= 1 ms: one command per ms of the ECU's clock (VM scheduling: +-40 %), never per frame
-    assert 0.6 * doc["phase_a_ms"] <= doc["cmds_a"] <= 1.4 * doc["phase_a_ms"] + 5
+    figures["attack_rate"] = {**doc, "time_scale": ATTACK_SCALE, "ecu_ticks": c.get("ticks"),
+                              "deadline_misses": c.get("port.deadline_misses")}  # fmt: skip
+    # 150 periods of >= 1 ms of the ECU's clock: one command per ms of it (VM scheduling: +-40 %), never per frame
+    ecu_ms = doc["phase_a_ms"] * ATTACK_SCALE
+    assert 0.6 * ecu_ms <= doc["cmds_a"] <= 1.4 * ecu_ms + 5
     # issue 10: 1000 valid FL frames in 1 ms gave 1000 ActuatorCmds; now the tick's count over the window
-    assert doc["cmds_flood"] <= doc["flood_window_ms"] * 1.4 + 5 and doc["cmds_flood"] < 200
-    assert c["too_fast"] >= 900 and c["rx_frames"] >= 4 * 520 + 1000
+    assert doc["cmds_flood"] <= doc["flood_window_ms"] * ATTACK_SCALE * 1.4 + 5 and doc["cmds_flood"] < 200
+    assert c["too_fast"] >= 900 and c["rx_frames"] >= 4 * 270 + 1000
     assert doc["degrade_seen"][0] & (1 << 5), "FL degraded TOO_FAST"
     assert c["tester_commands"] == 0 and c["masquerade"] == 0
 
@@ -208,6 +223,20 @@ def test_frac_ecu_acts_only_on_authentic_fresh_commands(attack_tool: Path) -> No
 def test_frac_ecu_flags_a_masquerade_of_its_own_id(attack_tool: Path) -> None:
     doc, c = _attack(attack_tool, "masquerade")
     assert c["masquerade"] == 20 and doc["masquerade_seen"] >= 1
+
+
+def test_frac_ecu_never_uses_a_forged_or_implausible_sensor_sample(attack_tool: Path, figures: dict[str, Any]) -> None:
+    doc, c = _attack(attack_tool, "sensor")
+    figures["attack_sensor"] = {k: doc[k] for k in ("fl_max_step_implausible", "fl_force_end_implausible")}
+    # a forged FL frame racing each genuine one: the pair is too close, neither is used, FL degrades TOO_FAST (a
+    # genuine frame the VM delayed past the minimum gap after its forgery is refused as a repeated counter instead)
+    assert c["too_fast"] + c["counter_repeated"] >= 10 and c["too_fast"] >= 5 and doc["degrade_seen"][0] & (1 << 5)
+    # +-0.16 m every period (issue 10: +-2 kN chatter): rejected as implausible, FL ramps down, no chatter
+    assert c["implausible_step"] >= 30 and doc["degrade_seen"][0] & (1 << 6)
+    assert doc["fl_max_step_implausible"] <= 1000, "never more than the slew limit per step"
+    assert doc["fl_force_end_implausible"] == 0
+    assert doc["e2e_seen"][0] & (1 << 0) and not doc["e2e_seen"][0] & (1 << 4), "E2E-valid: plausibility rejects"
+    assert all(d & ~((1 << 0) | (1 << 1) | (1 << 8)) == 0 for d in doc["degrade_seen"][1:]), "others untouched"
 
 
 def test_frac_ecu_counts_frames_the_kernel_dropped(attack_tool: Path, figures: dict[str, Any]) -> None:
@@ -243,7 +272,7 @@ def test_frac_ecu_reopens_a_lost_interface_and_refuses_a_classic_one(results: Pa
     assert c["port.link_lost"] >= 1 and c["port.reopened"] >= 1 and c["ticks"] > 100
     subprocess.run(["ip", "link", "add", "dev", "fraccl0", "type", "vcan"], check=True)
     try:
-        subprocess.run(["ip", "link", "set", "fraccl0", "up"], check=True)
+        subprocess.run(["ip", "link", "set", "fraccl0", "mtu", "16", "up"], check=True)  # vcan's default is 72
         res = subprocess.run([str(find_ecu()), "--channel", "fraccl0"], capture_output=True, text=True, timeout=20)
         assert res.returncode == 2 and "is not CAN FD" in res.stderr
     finally:

@@ -1,8 +1,9 @@
-"""HIL contracts that must hold on every bus: :class:`HilBusCases` is run here on python-can's
-``virtual`` bus (in-process ECU, no kernel CAN) and by tests/hil/test_hil_vcan.py on a real vcan0
-against the ``frac-ecu`` process. Numbers asserted come from docs/ecu.md (timeouts after 3 missed
-steps, recovery after 10 good frames, leaky bucket +2/-1 up to 8, status every 10th step) and from
-the SIL run of the same scenario (``simulate(cal, "frac-fixed", road, T)``).
+"""HIL contracts that must hold on every bus: :class:`HilBusCases` is run here on python-can's ``virtual``
+bus (in-process ECU, no kernel CAN) and by tests/hil/test_hil_vcan.py on a real vcan0 against the
+``frac-ecu`` process; :class:`HilAttackCases` (the attacks through the plant's fault kinds) here only
+(on vcan0, tests/hil/attack_vcan.c makes them in C). Numbers asserted come from docs/ecu.md (timeouts
+after 3 missed steps, recovery after 10 good frames, leaky bucket +2/-1 up to 8, status every 10th step)
+and from the SIL run of the same scenario (``simulate(cal, "frac-fixed", road, T)``).
 """
 
 from __future__ import annotations
@@ -296,7 +297,19 @@ class HilBusCases:
         assert hil.harness["actuator_timeouts"] == 1
         self._assert_bounded(hil)
 
-    # ------------------------------------------------------------------ attacks (docs/security.md)
+    @staticmethod
+    def _assert_bounded(hil: HilResult) -> None:
+        s = hil.simulation.signals
+        assert np.max(np.abs(s["bounce_m"])) < 0.15, "bounce stays within 15 cm"
+        assert np.max(np.abs(s["deflection_m"])) < 0.12, "deflection stays inside the 0.16 m sensor range"
+
+
+class HilAttackCases(HilBusCases):
+    """The attack cases of issue 10 through the plant's fault kinds (docs/security.md, docs/hil.md).
+
+    Run on the virtual bus only: on vcan0 the same attacks are made in C by tests/hil/attack_vcan.c against
+    frac-ecu on its own clock (Python inside the test VM is ~20x slower, and the hil stage must stay short).
+    """
 
     def test_rate_flood_on_one_id_never_steps_faster_and_degrades_only_that_corner(
         self, calibration: Calibration
@@ -373,14 +386,8 @@ class HilBusCases:
         flagged = [r.cycle_counter for r in hil.status if r.masquerade]
         assert flagged == [cycle(0.31), cycle(0.31) + STATUS_EVERY][: len(flagged)] and flagged
 
-    @staticmethod
-    def _assert_bounded(hil: HilResult) -> None:
-        s = hil.simulation.signals
-        assert np.max(np.abs(s["bounce_m"])) < 0.15, "bounce stays within 15 cm"
-        assert np.max(np.abs(s["deflection_m"])) < 0.12, "deflection stays inside the 0.16 m sensor range"
 
-
-class TestVirtualBus(HilBusCases):
+class TestVirtualBus(HilAttackCases):
     """python-can ``virtual`` bus, the ECU's C application in this process."""
 
     interface = "virtual"

@@ -140,3 +140,32 @@ def test_bus_adapter_serves_the_virtual_bus_filters_like_frac_ecu_and_can_be_kil
         plant_bus.shutdown()
         ecu_bus.shutdown()
 
+
+
+@pytest.mark.parametrize(
+    ("timing", "scale", "args"),
+    [("lockstep", 1.0, ("--test-virtual-clock",)), ("lockstep", 0.1, ("--test-virtual-clock",)),
+     ("realtime", 1.0, ()), ("realtime", 0.5, ("--test-time-scale", "0.5"))],
+)  # fmt: skip
+def test_frac_ecu_gets_the_bench_clock_only_in_test_set_ups(
+    calibration: Calibration, timing: str, scale: float, args: tuple[str, ...]
+) -> None:
+    """Lockstep: the bench's TestClock; real time: frac-ecu's own tick (its clock scaled only for a scale != 1)."""
+    import sys
+    from pathlib import Path
+
+    from frac.hil import HilConfig
+    from frac.hil.errors import HilError
+    from frac.hil.session import _ecu_endpoint
+    from frac.road import make_road
+
+    def endpoint(s: float) -> tuple[str, ...]:
+        cfg = HilConfig(road=make_road("ramp", calibration.vehicle), duration_s=0.01, interface="socketcan",
+                        timing=timing, time_scale=s, ecu_path=Path(sys.executable))  # fmt: skip
+        proc, _ = _ecu_endpoint(cfg, calibration, "process", bus=None)  # type: ignore[arg-type]
+        return tuple(proc.extra_args)
+
+    assert endpoint(scale) == args
+    if timing == "realtime":
+        with pytest.raises(HilError, match=r"time scale of 0\.1 \.\. 10"):
+            endpoint(20.0)

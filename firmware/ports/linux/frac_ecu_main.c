@@ -55,6 +55,8 @@ typedef struct {
     int virtual_clock;
     int quiet;
     int rcvbuf;
+    double time_scale; /* TEST ONLY: the ECU's clock runs at this rate of wall time (1: production) */
+    int scaled;        /* --test-time-scale given */
 } options;
 
 /* The port's run-time state: the socket, its reopen schedule, the deadline, the virtual clock. */
@@ -63,6 +65,10 @@ typedef struct {
     int64_t reopen_at;       /* CLOCK_MONOTONIC ns of the next reopen attempt (while sc.fd < 0) */
     int64_t reopen_delay_ms; /* backoff, REOPEN_MIN_MS .. REOPEN_MAX_MS */
     int64_t deadline;        /* production: absolute deadline of the next step */
+    int64_t period_ns;       /* wall time between steps: CONTROL_PERIOD_NS / time_scale */
+    int64_t t0_us;           /* CLOCK_MONOTONIC at start: the app clock counts from here */
+    double time_scale;       /* --test-time-scale (scaled != 0); production: unscaled */
+    int scaled;
     uint64_t deadline_misses;
     uint32_t virtual_now_us; /* test mode: TimeUs of the last TestClock frame */
     uint64_t test_clock_frames;
@@ -73,8 +79,8 @@ typedef struct {
 
 static void usage(FILE *out)
 {
-    fputs("usage: frac-ecu --channel IFACE [--test-virtual-clock] [--freshness-store FILE] [--rcvbuf BYTES]\n"
-          "                [--quiet]\n"
+    fputs("usage: frac-ecu --channel IFACE [--test-virtual-clock | --test-time-scale S] [--freshness-store FILE]\n"
+          "                [--rcvbuf BYTES] [--quiet]\n"
           "\n"
           "The FRAC active-suspension ECU on a SocketCAN CAN FD interface (dbc/frac.dbc).\n",
           out);
@@ -92,6 +98,9 @@ static void usage(FILE *out)
           "                           (0x7F0) of a HIL bench at its TimeUs, instead of the ECU's own 1 ms tick\n"
           "                           (CLOCK_MONOTONIC deadlines). Deterministic at any simulation speed; lets\n"
           "                           any node set the step rate: never on a vehicle bus\n"
+          "  --test-time-scale S      TEST ONLY, default 1: the ECU's own clock runs at S times wall time\n"
+          "                           (0.1 < S <= 10; a step every 1 ms / S of wall time, frames stamped on the\n"
+          "                           same scaled clock): slow-motion real-time runs of a HIL bench\n"
           "  --freshness-store FILE   keep the TesterCmd freshness reservation in FILE (written ahead, fsync'd,\n"
           "                           renamed), so that no command accepted before a restart is accepted again;\n"
           "                           default: none (a bench; docs/security.md)\n"
@@ -126,6 +135,7 @@ static int parse_args(int argc, char **argv, options *o)
 {
     int i;
     memset(o, 0, sizeof *o);
+    o->time_scale = 1.0;
     for (i = 1; i < argc; ++i) {
         if (strcmp(argv[i], "--channel") == 0 && i + 1 < argc) {
             o->channel = argv[++i];
@@ -136,6 +146,16 @@ static int parse_args(int argc, char **argv, options *o)
         } else if (strcmp(argv[i], "--rcvbuf") == 0 && i + 1 < argc) {
             if (parse_int(argv[++i], &o->rcvbuf) != 0) {
                 fprintf(stderr, "frac-ecu: --rcvbuf wants a positive number of bytes, not '%s'\n", argv[i]);
+                return -1;
+            }
+        } else if (strcmp(argv[i], "--test-time-scale") == 0 && i + 1 < argc) {
+            char *end = NULL;
+            const char *text = argv[++i];
+            errno = 0;
+            o->time_scale = strtod(text, &end);
+            o->scaled = 1;
+            if (errno != 0 || end == text || *end != '\0' || !(o->time_scale >= 0.1 && o->time_scale <= 10.0)) {
+                fprintf(stderr, "frac-ecu: --test-time-scale wants a number in [0.1, 10], not '%s'\n", text);
                 return -1;
             }
         } else if (strcmp(argv[i], "--test-virtual-clock") == 0) {
@@ -156,6 +176,10 @@ static int parse_args(int argc, char **argv, options *o)
         fputs("frac-ecu: --channel IFACE is required (see --help)\n", stderr);
         return -1;
     }
+    if (o->virtual_clock && o->scaled) {
+        fputs("frac-ecu: --test-virtual-clock and --test-time-scale exclude each other\n", stderr);
+        return -1;
+    }
     if (strlen(o->channel) >= 16u) {
         fprintf(stderr, "frac-ecu: interface name '%s' is longer than 15 characters\n", o->channel);
         return -1;
@@ -170,10 +194,14 @@ static int64_t mono_ns(void)
     return (int64_t)ts.tv_sec * 1000000000LL + ts.tv_nsec;
 }
 
-/* The app's clock: free-running microseconds, wrapping at 2^32 (frac_port.h). */
-static uint32_t app_us(int64_t mono_us)
+/* The app's clock: free-running microseconds since start, wrapping at 2^32 (frac_port.h); scaled in tests. */
+static uint32_t app_us(const ecu_port *port, int64_t mono_us)
 {
-    return (uint32_t)((uint64_t)mono_us & 0xFFFFFFFFu);
+    int64_t us = mono_us - port->t0_us;
+    if (port->scaled) {
+        us = (int64_t)((double)us * port->time_scale);
+    }
+    return (uint32_t)((uint64_t)us & 0xFFFFFFFFu);
 }
 
 /* ---- the TesterCmd freshness reservation in a file (frac_secoc_store.persist) ---------------- */
@@ -286,7 +314,7 @@ static void drain(frac_app *app, ecu_port *port, int virtual_clock)
                 frac_app_on_frame(app, &f, port->virtual_now_us);
             }
         } else {
-            frac_app_on_frame(app, &f, app_us(rx_us));
+            frac_app_on_frame(app, &f, app_us(port, rx_us));
         }
     }
 }
@@ -407,11 +435,11 @@ static void production_iteration(frac_app *app, ecu_port *port)
     if (now < port->deadline) {
         return; /* woke for frames (or a signal): not yet time for the step */
     }
-    (void)frac_app_tick(app, app_us(now / 1000));
-    port->deadline += CONTROL_PERIOD_NS;
+    (void)frac_app_tick(app, app_us(port, now / 1000));
+    port->deadline += port->period_ns;
     if (now > port->deadline) {
         ++port->deadline_misses;
-        port->deadline = now + CONTROL_PERIOD_NS;
+        port->deadline = now + port->period_ns;
     }
 }
 
@@ -462,15 +490,26 @@ int main(int argc, char **argv)
         return 1;
     }
     if (!opt.quiet) {
+        char timing[64];
+        if (opt.virtual_clock) {
+            (void)snprintf(timing, sizeof timing, "TEST virtual-clock (one step per TestClock frame)");
+        } else if (opt.scaled) {
+            (void)snprintf(timing, sizeof timing, "TEST time-scaled timer (clock x%g of wall time)", opt.time_scale);
+        } else {
+            (void)snprintf(timing, sizeof timing, "timer (own 1 ms tick)");
+        }
         fprintf(stderr, "frac-ecu: %s, %s mode, law FRAC_FUZZY; rx 0x%03X..0x%03X, 0x%03X; DEVELOPMENT key; "
                         "SIGTERM to stop\n",
-                opt.channel, opt.virtual_clock ? "TEST virtual-clock (one step per TestClock frame)"
-                                               : "timer (own 1 ms tick)",
+                opt.channel, timing,
                 (unsigned)FRAC_CAN_SENSOR_FL_FRAME_ID, (unsigned)FRAC_CAN_SENSOR_RR_FRAME_ID,
                 (unsigned)FRAC_CAN_TESTER_CMD_FRAME_ID);
     }
 
-    port.deadline = mono_ns() + CONTROL_PERIOD_NS;
+    port.time_scale = opt.time_scale;
+    port.scaled = opt.scaled;
+    port.period_ns = (int64_t)((double)CONTROL_PERIOD_NS / opt.time_scale);
+    port.t0_us = mono_ns() / 1000 - 1000000; /* the app clock starts at 1 s: no frame stamped before 0 */
+    port.deadline = mono_ns() + port.period_ns;
     while (g_signal == 0) {
         supervise_link(&port, &opt);
         if (opt.virtual_clock) {

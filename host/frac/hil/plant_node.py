@@ -73,6 +73,7 @@ TIMINGS = ("lockstep", "realtime")
 _POLL_S = 0.05  # longest single blocking receive, so a dead ECU process is noticed quickly
 _SENSOR_ID_SET = frozenset(SENSOR_IDS.values())
 _STALE_CYCLES = 50  # real time without a reference: an unanswered cycle older than this is given up
+_MAX_LATE_READS = 64  # frames read past the next deadline before the cycle moves on
 
 
 class EcuEndpoint(Protocol):
@@ -386,7 +387,7 @@ class PlantNode:
 
     # ------------------------------------------------------------------ applying and stepping
     def _apply_and_step(self, k: int, latest: tuple[int, int, int, int] | None, n_commands: int) -> None:
-        self.commands[k] = n_commands
+        self.commands[k] = min(n_commands, np.iinfo(np.int16).max)
         if n_commands == 0:
             self.counters.cycles_without_command += 1
         elif n_commands > 1:
@@ -476,9 +477,13 @@ class PlantNode:
                 next_deadline = deadline + wall_period
                 latest: tuple[int, int, int, int] | None = None
                 n = 0
+                reads = 0
                 while True:  # everything already there (late answers too), then wait for this cycle's answer
                     waiting = bool(pending) and pending[-1].cycle == k
                     remaining = next_deadline - time.perf_counter()
+                    if remaining <= 0 and reads >= _MAX_LATE_READS:
+                        break  # past the next deadline: the rest next cycle (an ECU on its own clock never pauses)
+                    reads += 1
                     msg = self._recv(min(remaining, _POLL_S) if waiting and remaining > 0 else 0.0)
                     if msg is None:
                         if waiting and remaining > 0:

@@ -180,8 +180,17 @@ def _ecu_endpoint(cfg: HilConfig, cal: Calibration, kind: str, bus: can.BusABC) 
     # frac-ecu's calibration (frac_default_params); a reference mirrors a virtual clock only
     reference = _in_process_ecu(None) if want_reference and lockstep else None
     if kind == "process":
+        # lockstep: the bench's TestClock; real time: frac-ecu's own tick, at the bench's time scale (test option)
+        if lockstep:
+            args: tuple[str, ...] = VIRTUAL_CLOCK_ARGS
+        elif cfg.time_scale == 1.0:
+            args = ()
+        elif 0.1 <= cfg.time_scale <= 10.0:
+            args = ("--test-time-scale", repr(cfg.time_scale))
+        else:
+            raise HilError(f"frac-ecu runs its own clock at a time scale of 0.1 .. 10, not {cfg.time_scale:g}")
         proc = EcuProcess(find_ecu(cfg.ecu_path), cfg.channel, ready_timeout_s=cfg.ecu_ready_timeout_s,
-                          extra_args=VIRTUAL_CLOCK_ARGS if lockstep else ())  # fmt: skip
+                          extra_args=args)  # fmt: skip
         return proc, reference
     return ExternalEcu(), reference
 
