@@ -19,9 +19,9 @@
  *       a scripted attack/fault sequence on the ISO 8608 rows (dropped frames, bad CRC, a flood on
  *       one ID, implausible and stuck samples, a masquerade frame, reserved bits): the new receive
  *       checks, the corner state machine and the ramps, compared bit for bit.
- *   tester_cmd               V <n> <verdict counters> <mode> <freshness>
+ *   tester_cmd               V <n> <accepted> <replay> <bad MAC> <too fast> <mode> <freshness> <stale>
  *       authenticated TesterCmds (sender = frac_secoc_authenticate on target, development key),
- *       a replay, a forgery, a frame too soon; cost of one accepted verification.
+ *       a replay of the last one, a recorded older one, a forgery, a frame too soon; cost of one accepted verification.
  *
  * Cost (target only): instructions per cycle (4 frames + tick), min / median / max / mean
  * ("app_cycle"; the maximum includes the status frames); per accepted TesterCmd ("tester_verify");
@@ -305,7 +305,7 @@ static void case_app_faults(void)
             }
             if (i == FRAC_CORNER_RR && k == 450u) {
                 f.data[1] = (uint8_t)(f.data[1] | 0x80u); /* a reserved bit */
-                (void)frac_e2e_seal(f.id, f.data, 8u);
+                (void)frac_e2e_seal((uint16_t)f.id, f.data, 8u);
             }
             frac_app_on_frame(&frac_state_app, &f, t0 + 100u * (i + 1u));
             if (i == FRAC_CORNER_FL && k >= 500u && k < 504u) { /* FL flooded: 3 copies with the next counters */
@@ -313,7 +313,7 @@ static void case_app_faults(void)
                 for (n = 1u; n < 4u; ++n) {
                     frac_can_frame c = f;
                     c.data[1] = (uint8_t)((c.data[1] & 0xF0u) | ((k + n) & 0x0Fu));
-                    (void)frac_e2e_seal(c.id, c.data, 8u);
+                    (void)frac_e2e_seal((uint16_t)c.id, c.data, 8u);
                     frac_app_on_frame(&frac_state_app, &c, t0 + 100u * (i + 1u) + 10u * n);
                 }
             }
@@ -376,7 +376,7 @@ static void build_tester(frac_secoc_tx *tx, frac_can_frame *f, uint8_t mode_requ
         f->data[8u + i] = (uint8_t)(a.truncated_freshness >> (8u * i));
     }
     memcpy(&f->data[FRAC_APP_TESTER_MAC_FIRST], a.mac, FRAC_APP_TESTER_MAC_BITS / 8u);
-    (void)frac_e2e_seal(f->id, f->data, f->len);
+    (void)frac_e2e_seal((uint16_t)f->id, f->data, f->len);
 }
 
 static void case_tester_cmd(void)
@@ -387,14 +387,16 @@ static void case_tester_cmd(void)
                                     FRAC_APP_TESTER_RESERVE };
     const frac_secoc_store no_store = { NULL, NULL };
     tester_ctx ctx;
-    frac_can_frame replay;
+    frac_can_frame first; /* recorded: the first command (older than the receiver's latest: STALE) */
+    frac_can_frame last;  /* recorded: the last accepted command (its freshness = latest: REPLAY) */
     uint16_t cost[8];
     uint64_t total = 0u;
     uint32_t n;
-    int32_t v[6];
+    int32_t v[7];
 
     init_app();
-    memset(&replay, 0, sizeof replay);
+    memset(&first, 0, sizeof first);
+    memset(&last, 0, sizeof last);
     FRAC_CHECK_EQ(frac_secoc_key_load(&key, &frac_secoc_dev_key), FRAC_SECOC_OK);
     FRAC_CHECK_EQ(frac_secoc_tx_init(&tx, &key, &cfg, no_store, 0u), FRAC_SECOC_OK);
     ctx.app = &frac_state_app;
@@ -403,7 +405,7 @@ static void case_tester_cmd(void)
         build_tester(&tx, &ctx.frame, (uint8_t)(n % 3u), (uint8_t)n);
         ctx.now_us = 20000u * (n + 1u);
         if (n == 0u) {
-            replay = ctx.frame;
+            first = ctx.frame;
             frac_report_stack("app_rx_tester", run_tester, &ctx);
             cost[n] = 0u;
         } else {
@@ -417,18 +419,22 @@ static void case_tester_cmd(void)
         v[3] = (int32_t)c->too_fast;
         v[4] = (int32_t)frac_app_mode(&frac_state_app);
         v[5] = (int32_t)frac_app_tester_freshness(&frac_state_app);
+        v[6] = (int32_t)c->tester_stale;
         FRAC_CHECK_EQ(v[0], n + 1u);
         FRAC_CHECK_EQ(v[4], n % 3u);
-        frac_emit_i32(n, v, 6u);
+        frac_emit_i32(n, v, 7u);
+        last = ctx.frame;
     }
-    /* a replay, a forgery (one MAC bit), a frame too soon: rejected, counted, the mode unchanged */
-    frac_app_on_frame(&frac_state_app, &replay, 400000u);
+    /* the last command again (REPLAY), the first one (STALE), a forgery (one MAC bit: BAD_MAC), a frame
+     * too soon after it (TOO_FAST): rejected, counted, the mode unchanged */
+    frac_app_on_frame(&frac_state_app, &last, 400000u);
+    frac_app_on_frame(&frac_state_app, &first, 420000u);
     build_tester(&tx, &ctx.frame, 0u, 9u);
     ctx.frame.data[FRAC_APP_TESTER_MAC_FIRST] ^= 0x01u;
-    (void)frac_e2e_seal(ctx.frame.id, ctx.frame.data, ctx.frame.len);
-    frac_app_on_frame(&frac_state_app, &ctx.frame, 420000u);
+    (void)frac_e2e_seal((uint16_t)ctx.frame.id, ctx.frame.data, ctx.frame.len);
+    frac_app_on_frame(&frac_state_app, &ctx.frame, 440000u);
     build_tester(&tx, &ctx.frame, 0u, 10u);
-    frac_app_on_frame(&frac_state_app, &ctx.frame, 421000u);
+    frac_app_on_frame(&frac_state_app, &ctx.frame, 441000u);
     {
         const frac_app_counters *c = frac_app_get_counters(&frac_state_app);
         v[0] = (int32_t)c->tester_commands;
@@ -437,12 +443,14 @@ static void case_tester_cmd(void)
         v[3] = (int32_t)c->too_fast;
         v[4] = (int32_t)frac_app_mode(&frac_state_app);
         v[5] = (int32_t)frac_app_tester_freshness(&frac_state_app);
+        v[6] = (int32_t)c->tester_stale;
         FRAC_CHECK_EQ(v[0], 8);
         FRAC_CHECK_EQ(v[1], 1);
+        FRAC_CHECK_EQ(v[6], 1);
         FRAC_CHECK_EQ(v[2], 1);
         FRAC_CHECK_EQ(v[3], 1);
         FRAC_CHECK_EQ(v[4], 7 % 3);
-        frac_emit_i32(8u, v, 6u);
+        frac_emit_i32(8u, v, 7u);
     }
     if (frac_cost_available()) {
         frac_out_cost_stats("tester_verify", "accepted", &cost[1], 7u, total);
