@@ -594,7 +594,8 @@ def _add_hil_parser(sub: Any) -> None:
                         "T:mode=fuzzy,reset")  # fmt: skip
     p.add_argument("--fault", action="append", metavar="KIND:OPTS",
                    help="fault injection, repeatable, e.g. drop:corner=FL,t=1.0-1.5; kinds: drop delay duplicate "
-                        "bad_crc frozen_counter wrong_dlc out_of_range sensor_fault freeze flood ecu_kill")  # fmt: skip
+                        "bad_crc frozen_counter wrong_dlc out_of_range sensor_fault freeze flood ecu_kill; attacks: "
+                        "rate_flood forged_sensor implausible forged_command replay masquerade")  # fmt: skip
     _add_road_options(p)
     p.add_argument("--out", type=Path, default=Path("results/hil"), metavar="DIR", help="output folder")
     p.add_argument("--format", choices=("npz", "csv"), default="npz", help="time-series file format")

@@ -112,6 +112,17 @@ def test_bad_input_is_one_line_and_exit_2(
     assert "Traceback" not in err
 
 
+def test_help_names_every_fault_kind(capsys: pytest.CaptureFixture[str]) -> None:
+    """--help is the manual: every kind the harness can inject (frac.hil.faults.FAULT_KINDS) is named in it."""
+    from frac.hil.faults import FAULT_KINDS
+
+    with pytest.raises(SystemExit) as exc:
+        cli.main(["hil", "--help"])
+    assert exc.value.code == 0
+    text = " ".join(capsys.readouterr().out.split())
+    assert [k for k in FAULT_KINDS if k not in text] == []
+
+
 def test_missing_socketcan_names_the_fix(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
     rc, _, err = run_cli(["hil", "--interface", "socketcan", "--channel", "fracnone9", "--external-ecu", "--quiet",
                           "--out", str(tmp_path)], capsys)  # fmt: skip

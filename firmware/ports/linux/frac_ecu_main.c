@@ -99,7 +99,7 @@ static void usage(FILE *out)
           "                           (CLOCK_MONOTONIC deadlines). Deterministic at any simulation speed; lets\n"
           "                           any node set the step rate: never on a vehicle bus\n"
           "  --test-time-scale S      TEST ONLY, default 1: the ECU's own clock runs at S times wall time\n"
-          "                           (0.1 < S <= 10; a step every 1 ms / S of wall time, frames stamped on the\n"
+          "                           (0.1 <= S <= 10; a step every 1 ms / S of wall time, frames stamped on the\n"
           "                           same scaled clock): slow-motion real-time runs of a HIL bench\n"
           "  --freshness-store FILE   keep the TesterCmd freshness reservation in FILE (written ahead, fsync'd,\n"
           "                           renamed), so that no command accepted before a restart is accepted again;\n"
