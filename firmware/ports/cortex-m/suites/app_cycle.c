@@ -379,6 +379,19 @@ static void build_tester(frac_secoc_tx *tx, frac_can_frame *f, uint8_t mode_requ
     (void)frac_e2e_seal((uint16_t)f->id, f->data, f->len);
 }
 
+/* The V line of tester_cmd: accepted, REPLAY, BAD_MAC, too fast, mode, freshness, STALE. */
+static void tester_snapshot(int32_t v[7])
+{
+    const frac_app_counters *c = frac_app_get_counters(&frac_state_app);
+    v[0] = (int32_t)c->tester_commands;
+    v[1] = (int32_t)c->tester_replay;
+    v[2] = (int32_t)c->tester_bad_mac;
+    v[3] = (int32_t)c->too_fast;
+    v[4] = (int32_t)frac_app_mode(&frac_state_app);
+    v[5] = (int32_t)frac_app_tester_freshness(&frac_state_app);
+    v[6] = (int32_t)c->tester_stale;
+}
+
 static void case_tester_cmd(void)
 {
     static frac_secoc_key key; /* the tester's copy of the key */
@@ -401,7 +414,6 @@ static void case_tester_cmd(void)
     FRAC_CHECK_EQ(frac_secoc_tx_init(&tx, &key, &cfg, no_store, 0u), FRAC_SECOC_OK);
     ctx.app = &frac_state_app;
     for (n = 0u; n < 8u; ++n) {
-        const frac_app_counters *c = frac_app_get_counters(&frac_state_app);
         build_tester(&tx, &ctx.frame, (uint8_t)(n % 3u), (uint8_t)n);
         ctx.now_us = 20000u * (n + 1u);
         if (n == 0u) {
@@ -413,13 +425,7 @@ static void case_tester_cmd(void)
             cost[n] = (r.total_instr > 65535u) ? (uint16_t)65535u : (uint16_t)r.total_instr;
             total += r.total_instr;
         }
-        v[0] = (int32_t)c->tester_commands;
-        v[1] = (int32_t)c->tester_replay;
-        v[2] = (int32_t)c->tester_bad_mac;
-        v[3] = (int32_t)c->too_fast;
-        v[4] = (int32_t)frac_app_mode(&frac_state_app);
-        v[5] = (int32_t)frac_app_tester_freshness(&frac_state_app);
-        v[6] = (int32_t)c->tester_stale;
+        tester_snapshot(v);
         FRAC_CHECK_EQ(v[0], n + 1u);
         FRAC_CHECK_EQ(v[4], n % 3u);
         frac_emit_i32(n, v, 7u);
@@ -435,23 +441,14 @@ static void case_tester_cmd(void)
     frac_app_on_frame(&frac_state_app, &ctx.frame, 440000u);
     build_tester(&tx, &ctx.frame, 0u, 10u);
     frac_app_on_frame(&frac_state_app, &ctx.frame, 441000u);
-    {
-        const frac_app_counters *c = frac_app_get_counters(&frac_state_app);
-        v[0] = (int32_t)c->tester_commands;
-        v[1] = (int32_t)c->tester_replay;
-        v[2] = (int32_t)c->tester_bad_mac;
-        v[3] = (int32_t)c->too_fast;
-        v[4] = (int32_t)frac_app_mode(&frac_state_app);
-        v[5] = (int32_t)frac_app_tester_freshness(&frac_state_app);
-        v[6] = (int32_t)c->tester_stale;
-        FRAC_CHECK_EQ(v[0], 8);
-        FRAC_CHECK_EQ(v[1], 1);
-        FRAC_CHECK_EQ(v[6], 1);
-        FRAC_CHECK_EQ(v[2], 1);
-        FRAC_CHECK_EQ(v[3], 1);
-        FRAC_CHECK_EQ(v[4], 7 % 3);
-        frac_emit_i32(8u, v, 7u);
-    }
+    tester_snapshot(v);
+    FRAC_CHECK_EQ(v[0], 8);
+    FRAC_CHECK_EQ(v[1], 1);
+    FRAC_CHECK_EQ(v[2], 1);
+    FRAC_CHECK_EQ(v[3], 1);
+    FRAC_CHECK_EQ(v[4], 7 % 3);
+    FRAC_CHECK_EQ(v[6], 1);
+    frac_emit_i32(8u, v, 7u);
     if (frac_cost_available()) {
         frac_out_cost_stats("tester_verify", "accepted", &cost[1], 7u, total);
     }
