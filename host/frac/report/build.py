@@ -30,6 +30,7 @@ from frac.report.output import OutputFolder
 from frac.report.paper import software_version
 from frac.report.runs import ProgressFactory, RandomRoadSummary, frequency_responses, ramp_runs, random_road_runs
 from frac.report.sections import FIGURES, sections
+from frac.results_dir import json_clean
 from frac.road import make_road
 from frac.simulate import simulate
 
@@ -244,5 +245,6 @@ def build_report(
     )
     doc = page("FRAC validation report", header, sections(data, refs, claim_rows))
     out.write_text("index.html", doc)
-    out.write_text("report.json", json.dumps(summary_json(data, claim_rows, wall), indent=1) + "\n")
+    summary = json_clean(summary_json(data, claim_rows, wall))
+    out.write_text("report.json", json.dumps(summary, indent=1, allow_nan=False) + "\n")
     return data
