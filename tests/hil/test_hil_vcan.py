@@ -235,7 +235,10 @@ def test_frac_ecu_never_uses_a_forged_or_implausible_sensor_sample(attack_tool: 
     assert c["implausible_step"] >= 30 and doc["degrade_seen"][0] & (1 << 6)
     assert doc["fl_max_step_implausible"] <= 1000, "never more than the slew limit per step"
     assert doc["fl_force_end_implausible"] == 0
-    assert doc["e2e_seen"][0] & (1 << 0) and not doc["e2e_seen"][0] & (1 << 4), "E2E-valid: plausibility rejects"
+    # the implausible frames are E2E-valid: every rejection is the rate or the plausibility check, never E2E (the
+    # status frame's E2eStatusFL is the worst of 10 steps, so under a loaded TCG VM it may never read VALID)
+    assert not doc["e2e_seen"][0] & (1 << 4), "E2E-valid: plausibility rejects"
+    assert c["rx_frames"] - c["rx_accepted"] == c["too_fast"] + c.get("counter_repeated", 0) + c["implausible_step"]
     assert all(d & ~((1 << 0) | (1 << 1) | (1 << 8)) == 0 for d in doc["degrade_seen"][1:]), "others untouched"
 
 
