@@ -148,7 +148,13 @@ def message_load(message: Message, timing: BusTiming, force_classic: bool = Fals
     length = message.length
     if not is_fd and message.name in XCP_MESSAGES:
         length = CLASSIC_MAX_BYTES  # XCP on classic CAN: MAX_CTO = MAX_DTO = 8 (docs/xcp.md section 2)
-    bits = fd_frame_bits(length) if is_fd else classic_frame_bits(length)
+    if is_fd:
+        bits = fd_frame_bits(length)
+    else:  # a payload beyond 8 bytes needs ceil(n / 8) classic frames (the comparison's what-if)
+        n_frames = -(-length // CLASSIC_MAX_BYTES)
+        last = length - CLASSIC_MAX_BYTES * (n_frames - 1)
+        one, tail = classic_frame_bits(CLASSIC_MAX_BYTES), classic_frame_bits(last)
+        bits = FrameBits((n_frames - 1) * one.nominal_bits + tail.nominal_bits, 0)
     brs = is_fd and uses_bit_rate_switch(message)
     return MessageLoad(message.name, message.frame_id, length, is_fd, period, bits,
                        bits.duration_us(timing, brs=brs))

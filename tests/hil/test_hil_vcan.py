@@ -4,11 +4,12 @@ Run through the runner, which provides vcan0 (here or in a VM); one pytest sessi
 
     tests/hil/run-vcan.sh --fd -- python -m pytest -q tests/hil          (tests/hil/run-hil-tests.sh does this)
 
-:class:`TestVcanBus` runs every case of tests/python/test_hil_cases.py (bit-identity with SIL, the
-ECU's reactions to faults) on vcan0. The other tests check what only a real bus has: the virtual
-and the SocketCAN runs give the same frames and the same bus log, the CLI's error exits, and the
-real-time figures (recorded in the session marker, asserted only as bookkeeping: inside a VM nothing
-is real time).
+:class:`TestVcanBus` runs the shared cases of tests/python/test_hil_cases.py (bit-identity with SIL, the
+ECU's reactions to faults) on vcan0; the attacks of issue 10 are made in C by tests/hil/attack_vcan.c
+against frac-ecu on its own clock (the ``test_frac_ecu_*`` tests). The other tests check what only a
+real bus has: the virtual and the SocketCAN runs give the same frames and the same bus log, the CLI's
+error exits, and the real-time figures (recorded in the session marker, asserted only as bookkeeping:
+inside a VM nothing is real time).
 """
 
 from __future__ import annotations
@@ -94,7 +95,7 @@ def test_cli_on_vcan_writes_results_and_a_log_can_utils_read(results: Path) -> N
         assert (out / name).is_file(), name
     asc = subprocess.run(["log2asc", "-I", str(out / "bus.log"), CHANNEL], capture_output=True, text=True, check=True)
     frames = [ln for ln in asc.stdout.splitlines() if " CANFD " in ln]
-    assert len(frames) == 300 * 5 + 30 * 3 + 1, "4 sensor + 1 command per cycle, 3 status per 10, 1 TesterCmd"
+    assert len(frames) == 300 * 6 + 30 * 3 + 1, "4 sensor + TestClock + command per cycle, 3 status per 10, 1 TesterCmd"
 
 
 def _cli_error(args: list[str], capsys: pytest.CaptureFixture[str]) -> str:
@@ -115,7 +116,8 @@ def test_ecu_that_never_answers_is_a_timeout_naming_the_cycle(
     line = _cli_error(["--interface", "socketcan", "--channel", CHANNEL, "--external-ecu", "--response-timeout", "1",
                        "--out", str(results / "e2")], capsys)  # fmt: skip
     assert line.startswith("frac: error: no answer from the ECU for cycle 0 (t = 0.000 s)")
-    assert (results / "e2" / "bus.log").read_text().count(" T\n") == 4, "the cycle's 4 sensor frames are in the log"
+    logged = (results / "e2" / "bus.log").read_text().count(" T\n")
+    assert logged == 5, "the cycle's 4 sensor frames and its TestClock are in the log"
 
 
 def test_crashing_ecu_is_reported_and_results_so_far_are_kept(
@@ -150,3 +152,137 @@ def test_realtime_on_vcan_reports_latency_jitter_and_misses(calibration: Calibra
         assert r.latency.n == r.cycles - r.missing_commands, "every cycle is answered in time, late or never"
         assert r.latency.median_ms <= r.latency.p99_ms <= r.latency.max_ms
         figures[f"realtime_scale_{scale:g}"] = r.as_dict()
+
+
+# ------------------------------------------------------------------ attacks on frac-ecu itself (C, timed in the VM)
+
+ATTACK_SOURCES = ("tests/hil/attack_vcan.c", "firmware/src/frac_e2e.c", "firmware/src/frac_aes.c",
+                  "firmware/src/frac_cmac.c", "firmware/src/frac_secoc.c", "firmware/keys/frac_secoc_dev_key.c")
+
+
+@pytest.fixture(scope="session")
+def attack_tool(results: Path) -> Path:
+    """tests/hil/attack_vcan.c, built on the host by run-hil-tests.sh (FRAC_ATTACK_VCAN) or here with cc."""
+    built = os.environ.get("FRAC_ATTACK_VCAN")
+    if built and Path(built).is_file():
+        return Path(built)
+    out = results / "attack_vcan"
+    root = Path(__file__).resolve().parents[2]
+    subprocess.run(["cc", "-O2", "-std=c99", f"-I{root / 'firmware/include'}", f"-I{root / 'firmware/generated'}",
+                    *(str(root / s) for s in ATTACK_SOURCES), "-o", str(out)], check=True)  # fmt: skip
+    return out
+
+
+#: frac-ecu's clock and the tool's sensor periods, x wall time: under qemu TCG (the CI VM) neither process holds a
+#: 1 ms period, so both run at 0.1 (10 ms periods; frac-ecu --test-time-scale); on a host with vcan at 1
+_IN_VM = os.environ.get("FRAC_VCAN_PATH") == "vm"
+ATTACK_SCALE = float(os.environ.get("FRAC_ATTACK_TIME_SCALE", "0.1" if _IN_VM else "1"))
+
+
+def _attack(tool: Path, scenario: str, *ecu_args: str) -> tuple[dict[str, Any], dict[str, int]]:
+    """Start frac-ecu (its own tick unless told otherwise), run one scenario, stop it: (tool's JSON, counters)."""
+    import json
+
+    from frac.hil.ecu_process import EcuProcess, find_ecu
+
+    scaled = ATTACK_SCALE != 1.0 and "--test-virtual-clock" not in ecu_args
+    if scaled:
+        ecu_args = (*ecu_args, "--test-time-scale", repr(ATTACK_SCALE))
+    ecu = EcuProcess(find_ecu(), CHANNEL, ready_timeout_s=20.0, extra_args=ecu_args)
+    ecu.start()
+    try:
+        cmd = [str(tool), CHANNEL, scenario, *([repr(ATTACK_SCALE)] if scaled else [])]
+        out = subprocess.run(cmd, capture_output=True, text=True, timeout=240, check=True)
+    finally:
+        counters = ecu.close()
+    doc = json.loads(out.stdout.strip().splitlines()[-1])
+    print(f"attack_vcan {scenario} (time scale {ATTACK_SCALE:g}):", doc, {k: v for k, v in counters.items() if v})
+    return doc, counters
+
+
+def test_frac_ecu_steps_on_its_own_tick_and_a_flood_of_1000_frames_gives_no_extra_command(
+    attack_tool: Path, figures: dict[str, Any]
+) -> None:
+    doc, c = _attack(attack_tool, "rate")
+    figures["attack_rate"] = {**doc, "time_scale": ATTACK_SCALE, "ecu_ticks": c.get("ticks"),
+                              "deadline_misses": c.get("port.deadline_misses")}  # fmt: skip
+    # 150 periods of >= 1 ms of the ECU's clock: one command per ms of it (VM scheduling: +-40 %), never per frame
+    ecu_ms = doc["phase_a_ms"] * ATTACK_SCALE
+    assert 0.6 * ecu_ms <= doc["cmds_a"] <= 1.4 * ecu_ms + 5
+    # issue 10: 1000 valid FL frames in 1 ms gave 1000 ActuatorCmds; now the tick's count over the window
+    assert doc["cmds_flood"] <= doc["flood_window_ms"] * ATTACK_SCALE * 1.4 + 5 and doc["cmds_flood"] < 200
+    assert c["too_fast"] >= 900 and c["rx_frames"] >= 4 * 270 + 1000
+    assert doc["degrade_seen"][0] & (1 << 5), "FL degraded TOO_FAST"
+    assert c["tester_commands"] == 0 and c["masquerade"] == 0
+
+
+def test_frac_ecu_acts_only_on_authentic_fresh_commands(attack_tool: Path) -> None:
+    doc, c = _attack(attack_tool, "tester")
+    assert doc["passive_after_cmd"] == 1 and doc["passive_after_replay"] == 0 and doc["passive_after_forgery"] == 0
+    assert doc["mode_after_burst"] == 2 and doc["mode_reason_last"] == 1 and doc["devkey_seen"] == 1
+    assert c["tester_commands"] == 3 and c["tester_stale"] == 1 and c["tester_bad_mac"] == 1
+    assert c["too_fast"] >= 99, "100 commands microseconds apart: one verified"
+    verdicts = {"ACCEPTED": 1, "TOO_FAST": 3, "BAD_MAC": 8, "STALE": 10}
+    assert all(doc["verdict_seen"] & (1 << v) for v in verdicts.values()), doc["verdict_seen"]
+
+
+def test_frac_ecu_flags_a_masquerade_of_its_own_id(attack_tool: Path) -> None:
+    doc, c = _attack(attack_tool, "masquerade")
+    assert c["masquerade"] == 20 and doc["masquerade_seen"] >= 1
+
+
+def test_frac_ecu_never_uses_a_forged_or_implausible_sensor_sample(attack_tool: Path, figures: dict[str, Any]) -> None:
+    doc, c = _attack(attack_tool, "sensor")
+    figures["attack_sensor"] = {k: doc[k] for k in ("fl_max_step_implausible", "fl_force_end_implausible")}
+    # a forged FL frame racing each genuine one: the pair is too close, neither is used, FL degrades TOO_FAST (a
+    # genuine frame the VM delayed past the minimum gap after its forgery is refused as a repeated counter instead)
+    assert c["too_fast"] + c["counter_repeated"] >= 10 and c["too_fast"] >= 5 and doc["degrade_seen"][0] & (1 << 5)
+    # +-0.16 m every period (issue 10: +-2 kN chatter): rejected as implausible, FL ramps down, no chatter
+    assert c["implausible_step"] >= 30 and doc["degrade_seen"][0] & (1 << 6)
+    assert doc["fl_max_step_implausible"] <= 1000, "never more than the slew limit per step"
+    assert doc["fl_force_end_implausible"] == 0
+    # the implausible frames are E2E-valid: every rejection is the rate or the plausibility check, never E2E (the
+    # status frame's E2eStatusFL is the worst of 10 steps, so under a loaded TCG VM it may never read VALID)
+    assert not doc["e2e_seen"][0] & (1 << 4), "E2E-valid: plausibility rejects"
+    assert c["rx_frames"] - c["rx_accepted"] == c["too_fast"] + c.get("counter_repeated", 0) + c["implausible_step"]
+    assert all(d & ~((1 << 0) | (1 << 1) | (1 << 8)) == 0 for d in doc["degrade_seen"][1:]), "others untouched"
+
+
+def test_frac_ecu_counts_frames_the_kernel_dropped(attack_tool: Path, figures: dict[str, Any]) -> None:
+    _, c = _attack(attack_tool, "overflow", "--rcvbuf", "4096")
+    figures["rx_queue_dropped"] = c["port.rx_queue_dropped"]
+    assert c["port.rx_queue_dropped"] > 0, "SO_RXQ_OVFL drops were never counted before issue 10"
+    assert c["port.rx_frames"] + c["port.rx_queue_dropped"] <= 20000 + 4 * 60 + 10
+    assert c["port.rx_kernel_timestamps"] == c["port.rx_frames"]
+
+
+def test_frac_ecu_test_virtual_clock_steps_only_on_testclock(attack_tool: Path) -> None:
+    doc, c = _attack(attack_tool, "virtual", "--test-virtual-clock")
+    assert doc["one_cmd_per_tick"] == 1 and doc["cmds_flood"] == 0
+    assert c["port.test_clock_frames"] == 50 and c["ticks"] == 50
+
+
+def test_frac_ecu_reopens_a_lost_interface_and_refuses_a_classic_one(results: Path) -> None:
+    """Link supervision (docs/ecu.md section 5): down/up is counted and survived; a classic-MTU interface is exit 2."""
+    import time
+
+    from frac.hil.ecu_process import EcuProcess, find_ecu
+
+    ecu = EcuProcess(find_ecu(), CHANNEL, ready_timeout_s=20.0)
+    ecu.start()
+    try:
+        time.sleep(0.3)
+        subprocess.run(["ip", "link", "set", CHANNEL, "down"], check=True)
+        time.sleep(0.3)
+        subprocess.run(["ip", "link", "set", CHANNEL, "up"], check=True)
+        time.sleep(2.0)
+    finally:
+        c = ecu.close()
+    assert c["port.link_lost"] >= 1 and c["port.reopened"] >= 1 and c["ticks"] > 100
+    subprocess.run(["ip", "link", "add", "dev", "fraccl0", "type", "vcan"], check=True)
+    try:
+        subprocess.run(["ip", "link", "set", "fraccl0", "mtu", "16", "up"], check=True)  # vcan's default is 72
+        res = subprocess.run([str(find_ecu()), "--channel", "fraccl0"], capture_output=True, text=True, timeout=20)
+        assert res.returncode == 2 and "is not CAN FD" in res.stderr
+    finally:
+        subprocess.run(["ip", "link", "del", "fraccl0"], check=False)
