@@ -2,11 +2,16 @@
  * @file test_ecu_xcp.c
  * @brief The ECU's XCP binding (firmware/src/frac_ecu_xcp.c) on the real application and law.
  *
- * - a write received between two sensor frames of one set takes effect as a whole at that set's step;
+ * - a write received between two sensor frames of one set takes effect as a whole at that set's step
+ *   (the application's own tick, frac_app_tick, after the set: the law's force within the new F_max,
+ *   the commanded force following through the output stage's slew limit);
  * - seed & key: the CMAC key unlocks, a wrong key closes the session and locks seeds out for 1 s;
  * - 20000 random XCP packets while the car drives: every commanded force within +-4000 N, the
  *   working page always passes frac_params_check and the A2L limits; and while nothing is unlocked
  *   (the attacker's view) every output frame is bit-identical to an ECU without XCP.
+ *
+ * Sensor samples are a plausible trajectory (deflection change = reported rate x 1 ms), so the
+ * application's plausibility checks accept them and the law really runs.
  */
 #include <setjmp.h>
 #include <stdarg.h>
@@ -59,7 +64,7 @@ static void ecu_init(ecu *e, bool with_xcp)
     memset(e, 0, sizeof *e);
     port.ctx = &e->log;
     port.send = log_send;
-    assert_true(frac_app_init(&e->app, &frac_default_params, &port, FRAC_APP_LOCKSTEP));
+    assert_true(frac_app_init(&e->app, &frac_default_params, &port, NULL)); /* no key: TesterCmd is not used */
     if (with_xcp) {
         assert_true(frac_ecu_xcp_init(&e->ex, &e->app, &frac_default_params, &port, k_key, k_nonce));
     }
@@ -75,17 +80,29 @@ static void put_i16(uint8_t *p, int16_t v)
 static const uint32_t k_sensor_id[4] = { FRAC_CAN_SENSOR_FL_FRAME_ID, FRAC_CAN_SENSOR_FR_FRAME_ID,
                                          FRAC_CAN_SENSOR_RL_FRAME_ID, FRAC_CAN_SENSOR_RR_FRAME_ID };
 
-/* The port's receive path: XCP first, then the application, then the DAQ event of a step. */
+/* The port's receive path: XCP first (never the application's rx checks), then the application. */
 static void ecu_frame(ecu *e, const frac_can_frame *f)
 {
-    const uint32_t before = frac_app_cycle_counter(&e->app);
     if (e->ex.ready && frac_ecu_xcp_on_frame(&e->ex, f, e->now)) {
         return;
     }
     frac_app_on_frame(&e->app, f, e->now);
-    if (e->ex.ready && frac_app_cycle_counter(&e->app) != before) {
+}
+
+/* One period later: the application's own tick runs the control step, then the DAQ event of the step. */
+static void ecu_tick(ecu *e)
+{
+    e->now += 1000u;
+    assert_true(frac_app_tick(&e->app, e->now));
+    if (e->ex.ready) {
         frac_ecu_xcp_step_done(&e->ex, e->now);
     }
+}
+
+/* deflection LSB 5 um, rate LSB 0.1 mm/s: one period at rate r moves the deflection by r / 50 */
+static int16_t next_deflection(int16_t d, int16_t r_prev, int16_t r)
+{
+    return (int16_t)(d + ((int32_t)r_prev + (int32_t)r) / 100);
 }
 
 static void ecu_sensor(ecu *e, uint32_t corner, int16_t d, int16_t r, int16_t v)
@@ -209,31 +226,53 @@ static void drive_set(ecu *e, int16_t d, int16_t r)
     for (c = 0u; c < 4u; ++c) {
         ecu_sensor(e, c, d, r, (int16_t)(r / 2));
     }
-    e->now += 1000u;
+    ecu_tick(e);
 }
 
 static void test_write_between_frames_of_a_set_applies_whole_at_that_step(void **state)
 {
     const frac_can_frame *act;
+    int16_t before[4];
+    int16_t d = 5000;
+    const int16_t r = 15000; /* 1.5 m/s: forces near the limit */
     uint32_t c, k;
     (void)state;
     ecu_init(&g_a, true);
     assert_int_equal(connect_unlock(&g_a, false), 0xFF);
     for (k = 0u; k < 50u; ++k) {
-        drive_set(&g_a, 20000, 15000); /* 0.1 m, 1.5 m/s: forces near the limit */
+        drive_set(&g_a, d, r);
+        d = next_deflection(d, r, r);
     }
     act = last_actuator(&g_a);
     assert_non_null(act);
     assert_true(act_force(act, 0u) > 100 || act_force(act, 0u) < -100);
+    for (c = 0u; c < 4u; ++c) {
+        before[c] = act_force(act, c);
+    }
     /* half a set, then the write, then the rest: the step of this set runs on F_max = 50 N */
     g_a.log.n = 0u;
-    ecu_sensor(&g_a, 0u, 20000, 15000, 7500);
-    ecu_sensor(&g_a, 1u, 20000, 15000, 7500);
+    ecu_sensor(&g_a, 0u, d, r, (int16_t)(r / 2));
+    ecu_sensor(&g_a, 1u, d, r, (int16_t)(r / 2));
     assert_null(last_actuator(&g_a));
     assert_int_equal(write_i32(&g_a, FORCE_LIMIT_ADDRESS, 50 * 65536), 0xFF00u);
     g_a.log.n = 0u;
-    ecu_sensor(&g_a, 2u, 20000, 15000, 7500);
-    ecu_sensor(&g_a, 3u, 20000, 15000, 7500);
+    ecu_sensor(&g_a, 2u, d, r, (int16_t)(r / 2));
+    ecu_sensor(&g_a, 3u, d, r, (int16_t)(r / 2));
+    assert_null(last_actuator(&g_a)); /* frames never step: the tick does */
+    ecu_tick(&g_a);
+    d = next_deflection(d, r, r);
+    act = last_actuator(&g_a);
+    assert_non_null(act);
+    for (c = 0u; c < 4u; ++c) {
+        const int16_t law = frac_force_to_raw(g_a.app.law.corner[c].force);
+        const int32_t moved = (int32_t)act_force(act, c) - (int32_t)before[c];
+        assert_true(law >= -50 && law <= 50); /* the whole set's step on the new page */
+        assert_true(moved >= -FRAC_OUTPUT_SLEW_N && moved <= FRAC_OUTPUT_SLEW_N); /* the output stage's slew */
+    }
+    for (k = 0u; k < 5u; ++k) { /* within 4000 N / FRAC_OUTPUT_SLEW_N steps at the new limit */
+        drive_set(&g_a, d, r);
+        d = next_deflection(d, r, r);
+    }
     act = last_actuator(&g_a);
     assert_non_null(act);
     for (c = 0u; c < 4u; ++c) {
@@ -248,9 +287,9 @@ static void test_write_between_frames_of_a_set_applies_whole_at_that_step(void *
     /* the reference page: the law back on flash values at once */
     {
         static const uint8_t to_ref[4] = { 0xEB, 0x01, 0x00, 0x01 };
-        const frac_can_frame *r = xcp(&g_a, to_ref, 4u);
-        assert_non_null(r);
-        assert_int_equal(r->data[0], 0xFF);
+        const frac_can_frame *res = xcp(&g_a, to_ref, 4u);
+        assert_non_null(res);
+        assert_int_equal(res->data[0], 0xFF);
         assert_ptr_equal(g_a.app.law.params, &frac_default_params);
     }
 }
@@ -318,14 +357,22 @@ static void fuzz_run(bool unlock_first)
     uint32_t seed = unlock_first ? 0x1234u : 0x9876u;
     uint32_t k, j, c;
     uint8_t pkt[64];
+    int16_t d = 0;
+    int16_t r = 0;
     ecu_init(&g_a, true);
     ecu_init(&g_b, false);
     if (unlock_first) {
         assert_int_equal(connect_unlock(&g_a, false), 0xFF);
     }
     for (k = 0u; k < 2000u; ++k) {
-        const int16_t d = (int16_t)((int32_t)(lcg(&seed) % 60001u) - 30000);
-        const int16_t r = (int16_t)((int32_t)(lcg(&seed) % 40001u) - 20000);
+        /* a random but plausible trajectory: rate steps <= 0.25 m/s per ms, deflection within +-0.15 m */
+        const int16_t r_prev = r;
+        int32_t r_next = (int32_t)r + (int32_t)(lcg(&seed) % 5001u) - 2500;
+        if ((d > 26000 && r_next > 0) || (d < -26000 && r_next < 0)) {
+            r_next = r - ((r > 0) ? 2500 : -2500); /* turn back before the range end */
+        }
+        r = (int16_t)((r_next > 20000) ? 20000 : ((r_next < -20000) ? -20000 : r_next));
+        d = next_deflection(d, r_prev, r);
         for (j = 0u; j < 10u; ++j) { /* 10 packets per control step: 20000 in all */
             const uint8_t n = random_packet(&seed, pkt);
             if (pkt[0] == 0xF7) {
@@ -343,8 +390,8 @@ static void fuzz_run(bool unlock_first)
             ecu_sensor(&g_a, c, d, r, (int16_t)(r / 3));
             ecu_sensor(&g_b, c, d, r, (int16_t)(r / 3));
         }
-        g_a.now += 1000u;
-        g_b.now += 1000u;
+        ecu_tick(&g_a);
+        ecu_tick(&g_b);
         {
             const frac_can_frame *fa = last_actuator(&g_a);
             const frac_can_frame *fb = last_actuator(&g_b);
@@ -357,6 +404,10 @@ static void fuzz_run(bool unlock_first)
                 assert_memory_equal(fa->data, fb->data, 8u); /* locked: XCP cannot touch control */
             }
         }
+    }
+    /* the trajectory was plausible: the reference ECU ended with every corner controlled (the law ran) */
+    for (c = 0u; c < 4u; ++c) {
+        assert_int_equal(frac_app_corner_status(&g_b.app, c), FRAC_APP_CORNER_OK);
     }
     /* the working page is inside every A2L limit */
     for (k = 0u; k < FRAC_XCP_CHAR_COUNT; ++k) {
