@@ -43,7 +43,7 @@ def test_frame_crc_covers_the_data_id_then_bytes_1_to_n_minus_1():
     assert frame_crc(0x110, payload) == frame_crc(0x110, bytes([0x00, *payload[1:]]))  # byte 0 ignored
     long = bytes(range(16))  # a 16-byte frame: the CRC covers bytes 1..15 (TesterCmd: freshness and MAC too)
     assert frame_crc(0x200, long) == crc8h2f(bytes([0x00, 0x02, *long[1:]]))
-    messages = cc.load_database().messages
+    messages = [m for m in cc.load_database().messages if m.name not in cc.XCP_MESSAGES]  # XCP: no Crc
     crcs = {frame_crc(m.frame_id, payload) for m in messages}
     assert len(crcs) == len(messages) == 10, "every message's data ID must give a distinct CRC for the same payload"
 
@@ -140,11 +140,14 @@ def test_reserved_bit_masks_are_the_bits_no_dbc_signal_uses():
     for m in db.messages:
         if not any("ECU" in s.receivers for s in m.signals):
             continue
+        name = _tool("codec")._c_name(m.name).upper()
+        if m.name in cc.XCP_MESSAGES:  # the XCP slave's own rules: no reserved-bit mask, no enforced gap
+            assert f"FRAC_CAN_{name}_RESERVED_BITS" not in header and f"FRAC_CAN_{name}_MIN_GAP_MS" not in header
+            continue
         used = bytearray(m.length)
         for s in m.signals:
             for bit in cc.signal_bits(s):
                 used[bit // 8] |= 1 << (bit % 8)
-        name = _tool("codec")._c_name(m.name).upper()
         found = re.search(rf"#define FRAC_CAN_{name}_RESERVED_BITS {{ (.*) }}", header)
         assert found, m.name
         mask = [int(b.rstrip("u"), 16) for b in found.group(1).split(", ")]

@@ -269,7 +269,11 @@ def test_modes_reset_and_diagnostics():
     after = c.states()
     assert np.all(after["rho_hat"] == 0) and np.all(after["sigma_integral_m"] == 0)
     np.testing.assert_array_equal(after["q_m_s"], states["q_m_s"])
-    c.set_mode("passive")
+    c.set_mode("passive")  # the commanded forces ramp to passive's 0 N at OUTPUT_RAMP_N per step (output stage)
+    for _ in range(int(np.ceil(np.abs(u).max() / abi.OUTPUT_RAMP_N))):
+        nxt = c.step(d, r, v)
+        assert np.all(np.abs(nxt - u) <= abi.OUTPUT_RAMP_N) and np.all(np.abs(nxt) <= np.abs(u))
+        u = nxt
     assert np.all(c.step(d, r, v) == 0)
     with pytest.raises(ControllerError, match="unknown FRAC mode"):
         c.set_mode("sport")

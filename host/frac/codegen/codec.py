@@ -70,14 +70,17 @@ def _c_name(message_name: str) -> str:
 
 
 def contract_block(dbc: Path = DBC) -> str:
-    """``FRAC_CAN_<MSG>_RESERVED_BITS {...}`` per received message, ``..._MIN_GAP_MS`` per spontaneous one."""
-    from frac.can_contract import load_database, message_period_ms, signal_bits
+    """``FRAC_CAN_<MSG>_RESERVED_BITS {...}`` per received message, ``..._MIN_GAP_MS`` per spontaneous one.
+
+    Not for the XCP transport frames: their padding and timing are the XCP slave's rules (docs/xcp.md),
+    and their GenMsgDelayTime is a bus-load budget, not a gap the ECU enforces."""
+    from frac.can_contract import XCP_MESSAGES, load_database, message_period_ms, signal_bits
 
     db = load_database(dbc)
     lines = ["/* Reserved bits of each received message: 1 = no signal of the DBC uses the bit; a frame with any",
              " * of them set is rejected (generated from the DBC by python -m frac.codegen.codec). */"]
     for message in db.messages:
-        if not any(NODE in s.receivers for s in message.signals):
+        if message.name in XCP_MESSAGES or not any(NODE in s.receivers for s in message.signals):
             continue
         mask = [0xFF] * message.length
         for signal in message.signals:
@@ -87,7 +90,7 @@ def contract_block(dbc: Path = DBC) -> str:
         lines.append(f"#define {DATABASE_NAME.upper()}_{_c_name(message.name).upper()}_RESERVED_BITS {{ {body} }}")
     lines += ["", "/* Minimum gap of each spontaneous message, ms (the DBC's GenMsgDelayTime). */"]
     for message in db.messages:
-        if message.send_type == "Spontaneous":
+        if message.send_type == "Spontaneous" and message.name not in XCP_MESSAGES:
             gap = message_period_ms(message)
             if gap is None or gap != int(gap):
                 raise CodecGenerationError(f"{message.name}: GenMsgDelayTime must be a whole number of ms")
