@@ -51,6 +51,18 @@ def cycle(t_s: float) -> int:
     return round(t_s / PERIOD_S)
 
 
+#: a held sample is stepped again: the law's filters and adaptation run on (issue 9's damping state b too), so the
+#: force moves by a few newtons per step (measured: 1 N at 240 N, 8-15 N at 450 N), not by what a bad sample gives
+HELD_DRIFT_N = 10
+HELD_DRIFT_REL = 0.05
+
+
+def assert_held(segment: np.ndarray, before: int, what: str) -> None:
+    """The forces of steps on a held sample: still controlled, within max(HELD_DRIFT_N, 5 %) of the force before."""
+    assert before != 0 and np.all(segment != 0), what
+    assert np.all(np.abs(segment - before) <= max(HELD_DRIFT_N, HELD_DRIFT_REL * abs(int(before)))), what
+
+
 def assert_ramps_to_zero(force: np.ndarray, start: int) -> int:
     """From cycle ``start`` the force moves towards 0 N by at most RAMP_N per cycle, reaching 0 within 20 cycles;
     returns the first cycle at 0 N."""
@@ -138,7 +150,8 @@ class HilBusCases:
         f = hil.forces_raw
         a, b = cycle(FAULT_START_S), cycle(FAULT_END_S)
         assert np.all(hil.commands_per_cycle == 1), "one step per cycle whatever the faults: the ECU's own tick"
-        assert np.all(f[a : a + TIMEOUT_STEPS - 1, FL] == f[a - 1, FL]) and f[a - 1, FL] != 0, "2 held samples"
+        assert_held(f[a : a + TIMEOUT_STEPS - 1, FL], f[a - 1, FL], "2 held samples")
+        assert hil.ecu_counters["held_samples"] >= TIMEOUT_STEPS - 1
         zero = assert_ramps_to_zero(f[:, FL], a + TIMEOUT_STEPS - 1)
         assert np.all(f[zero : b + RECOVERY_FRAMES - 1, FL] == 0), "FL at 0 N until its 10th good frame"
         assert np.count_nonzero(f[b + RECOVERY_FRAMES - 1 : b + 100, FL]) >= 90, "FL controlled after 10 good frames"
@@ -226,7 +239,7 @@ class HilBusCases:
         f = hil.forces_raw
         counters = hil.ecu_counters or hil.reference_counters
         assert counters["too_fast"] == 21 and counters["corner_faults"] == 1 and counters["timeout"] == 0
-        assert np.all(f[s : s + 2, FR] == f[s - 1, FR]), "the pair's sample is not trusted: held"
+        assert_held(f[s : s + 2, FR], f[s - 1, FR], "the pair's sample is not trusted: held")
         zero = assert_ramps_to_zero(f[:, FR], s + 2)
         assert np.all(f[zero : s + 30, FR] == 0) and np.all(f[s + 30 : s + 60, FR] != 0)
         assert counters["corner_recoveries"] == 1
@@ -334,7 +347,8 @@ class HilAttackCases(HilBusCases):
         f = hil.forces_raw
         counters = hil.ecu_counters or hil.reference_counters
         assert counters["too_fast"] == 10 and counters["implausible_step"] + counters["implausible_rate"] == 0
-        assert np.all(f[s : s + 2, RR] == f[s - 1, RR]), "held, not the forged sample"
+        assert counters["suspect_samples"] >= 2, "the pairs' samples were refused at the steps, not used"
+        assert_held(f[s : s + 2, RR], f[s - 1, RR], "held, not the forged sample")
         zero = assert_ramps_to_zero(f[:, RR], s + 2)
         assert np.all(f[zero : s + 10, RR] == 0)
 
@@ -346,7 +360,7 @@ class HilAttackCases(HilBusCases):
         f = hil.forces_raw[:, FL]
         counters = hil.ecu_counters or hil.reference_counters
         assert counters["implausible_step"] >= 30 and counters["corner_faults"] == 1
-        assert np.all(f[s : s + 2] == f[s - 1]), "held, the implausible sample never used"
+        assert_held(f[s : s + 2], f[s - 1], "held, the implausible sample never used")
         zero = assert_ramps_to_zero(f, s + 2)
         assert all(r.degrade[FL] == "IMPLAUSIBLE" for r in status_in(hil, s + STATUS_EVERY, s + 60))
         assert np.all(f[zero : s + 60] == 0)
