@@ -7,10 +7,12 @@ recorded order, and compare what it sends (``ActuatorCmd``, ``EcuStatus``, ``Ecu
 ``EcuRhoHatD``: the DBC's ECU messages) frame by frame with the frames the log holds from the ECU.
 
 The ECU is the C application in this process (:class:`~frac.sil.ecu.InProcessEcu`, the code of
-``frac-ecu``) with the calibration's law parameters. Its clock is the log's time since the first
-frame; with ``clock="cycle"`` (the default, right for lockstep logs, whose frames of one control
-cycle are stamped 1 µs apart) it is rounded down to the start of the control period, which is the
-clock the ECU had when the log was made.
+``frac-ecu``) with the calibration's law parameters. Its control step runs on its own tick (issue
+10): a log of a lockstep bench holds the bench's ``TestClock`` frames, and the replay runs them
+through the same virtual-clock port as the bench (:class:`~frac.hil.virtual_clock.VirtualClockPort`),
+so the replay is bit-exact. A log without TestClock (a car, a real-time run) gets the tick every
+control period of the log's time since the first frame; with ``clock="cycle"`` (the default) a
+frame's time is rounded down to the start of its control period.
 """
 
 from __future__ import annotations
@@ -25,6 +27,7 @@ import can
 
 from frac.can_contract import ACTUATOR_MESSAGE, CanContractError, decode_actuator_frame, load_database
 from frac.hil.frames import ecu_port_accepts
+from frac.hil.virtual_clock import VirtualClockPort, is_test_clock
 from frac.sil.ecu import InProcessEcu
 from frac.sil.params import ParamsBlock
 
@@ -98,7 +101,9 @@ def replay(
     if not frames:
         raise ReplayError(f"{log_name} holds no frames")
     names = ecu_message_names()
-    inputs = [m for m in frames if ecu_port_accepts(m) and m.arbitration_id not in names]
+    clocked = any(is_test_clock(m) for m in frames)
+    inputs = [m for m in frames
+              if (ecu_port_accepts(m) and m.arbitration_id not in names) or (clocked and is_test_clock(m))]  # fmt: skip
     if not inputs:
         raise ReplayError(f"{log_name} holds no frame the ECU receives (sensor, tester): nothing to replay")
     recorded = [m for m in frames if not m.is_error_frame and not m.is_extended_id and m.arbitration_id in names]
@@ -106,10 +111,21 @@ def replay(
     period_us = round(period_s * 1e6)
     engine = ecu if ecu is not None else InProcessEcu(params)
     produced: list[can.Message] = []
+    if clocked:  # a lockstep bench's log: its TestClock frames run the steps, as on the bench
+        port = VirtualClockPort(engine)
+        for msg in inputs:
+            port.feed(msg)
+            produced.extend(engine.pop_tx(msg.timestamp))
+        return _compare(log_name, len(inputs), recorded, produced, names, engine.counters())
+    next_tick_us = period_us  # the ECU's own tick, one control period after power-on
     for msg in inputs:
         now_us = round((msg.timestamp - t0) * 1e6)
         if clock == "cycle":
             now_us -= now_us % period_us
+        while now_us >= next_tick_us:
+            engine.tick(next_tick_us)
+            produced.extend(engine.pop_tx(msg.timestamp))
+            next_tick_us += period_us
         engine.on_frame(msg, now_us)
         produced.extend(engine.pop_tx(msg.timestamp))
     return _compare(log_name, len(inputs), recorded, produced, names, engine.counters())
