@@ -418,7 +418,7 @@ void frac_ecu_xcp_step_done(frac_ecu_xcp *ex, uint32_t timestamp_us)
         m->deflection[i] = app->corner[i].sample.deflection;
         m->deflection_rate[i] = app->corner[i].sample.deflection_rate;
         m->velocity[i] = app->corner[i].sample.velocity;
-        m->force_cmd[i] = app->force_raw[i];
+        m->force_cmd[i] = app->corner[i].out.force; /* the ActuatorCmd force (after the output stage) */
         m->corner_state[i] = (uint8_t)app->corner[i].state;
     }
     m->cycle_counter = app->cycle_counter;

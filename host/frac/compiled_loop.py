@@ -9,7 +9,8 @@ with the same kernels, in the same order (docs/simulation.md, "Compiled loop"):
 1. ``corner_measurements_into`` (the plant's sensors);
 2. the law's own step function: ``frac_law_step`` of :mod:`frac.controllers.frac_law` with the
    controller's own state arrays, or ``frac_sil_step_batch`` of the C library (after the DBC
-   quantisation of :mod:`frac.sil.quantise`, redone here in compiled form);
+   quantisation of :mod:`frac.sil.quantise`, redone here in compiled form) followed by the ECU's output
+   stage ``frac_sil_output_step_batch`` (slew limit, ramps), as ``FixedFracController.step``;
 3. ``record_outputs_work`` and the copies into the recording;
 4. ``advance_work`` (RK4 with the force held).
 
@@ -223,8 +224,11 @@ def _loop_fixed(k0: int, k1: int, state: np.ndarray, z_roads: np.ndarray, road_o
                 corner_block: np.ndarray, state_cols: np.ndarray, rec_state: np.ndarray, body_rows: np.ndarray,
                 rec_body: np.ndarray, corner_rows: np.ndarray, rec_corner: np.ndarray, step_fn: object,
                 ctrl_bytes: np.ndarray, lsb: np.ndarray, raw: np.ndarray, force_raw: np.ndarray,
-                rec_bytes: np.ndarray) -> tuple[int, int]:  # fmt: skip
-    """Periods ``k0 .. k1-1`` under the C law: quantise, ``frac_sil_step_batch`` (one C call), record the structs."""
+                rec_bytes: np.ndarray, output_fn: object, output_bytes: np.ndarray,
+                command: np.ndarray) -> tuple[int, int]:  # fmt: skip
+    """Periods ``k0 .. k1-1`` under the C law: quantise, ``frac_sil_step_batch`` (one C call), the ECU's output
+    stage (``frac_sil_output_step_batch``: slew limit and ramps, as ``FixedFracController.step``), record the
+    structs."""
     n = state.shape[0]
     work = rk4_work()
     zbuf = np.empty((stride + 1, n, 4))
@@ -235,9 +239,10 @@ def _loop_fixed(k0: int, k1: int, state: np.ndarray, z_roads: np.ndarray, road_o
         if not _quantise_into(meas, lsb, raw):
             return BAD_SENSOR, k
         step_fn(ctrl_bytes.ctypes, n, raw.ctypes, force_raw.ctypes)  # type: ignore[operator]
+        output_fn(output_bytes.ctypes, n * 4, force_raw.ctypes, command.ctypes)  # type: ignore[operator]
         for c in range(n):
             for i in range(4):
-                u[c, i] = np.float64(force_raw[c, i])
+                u[c, i] = np.float64(command[c, i])
         _road_into(z_roads, road_of, k * stride, zbuf)
         _record(k, state, zbuf, u, params, out, body_block, corner_block, work, state_cols, rec_state, body_rows,
                 rec_body, corner_rows, rec_corner)  # fmt: skip
@@ -311,8 +316,10 @@ def run_compiled(
         lsb = np.array(sensor_scaling().lsbs)
         raw = np.zeros((n, 4, 3), dtype=np.int16)
         force_raw = np.zeros((n, 4), dtype=np.int16)
+        command = np.zeros((n, 4), dtype=np.int16)
         kernel = _loop_fixed
-        extra = (step.step_fn, ctrl_bytes, lsb, raw, force_raw, rec_bytes)
+        extra = (step.step_fn, ctrl_bytes, lsb, raw, force_raw, rec_bytes, fixed.lib.cdll.frac_sil_output_step_batch,
+                 fixed.output_bytes(), command)  # fmt: skip
     chunk = max(1, n_steps // 20)
     k = 0
     while k < n_steps:

@@ -117,7 +117,7 @@ if(NOT CMAKE_CROSSCOMPILING)
     add_test(NAME test_law_mul16 COMMAND test_law_mul16)
 
     # test_app: the ECU application (firmware/src/frac_app.c) on the real law.
-    frac_add_cmocka_test(test_app SOURCES test_app.c)
+    frac_add_cmocka_test(test_app SOURCES test_app.c ${FRAC_DEV_KEY_SOURCES})
     frac_add_cmocka_test(test_guard SOURCES test_guard.c)  # run-time integrity checks (frac_guard.h)
     frac_add_cmocka_test(test_e2e SOURCES test_e2e.c)  # E2E boundaries the mutants found unpinned
     target_include_directories(test_app PRIVATE ${PROJECT_SOURCE_DIR}/tests/vectors)

@@ -20,6 +20,16 @@ repeatable)::
     ecu_kill:t=1.0-1.5                   ECU killed at 1.0 s, restarted at 1.5 s (t=1.0- : never)
     drop:message=TesterCmd,t=2-2.1       tester frames lost
 
+Attacks (a node on the bus that should not be sending what it sends, docs/security.md):
+
+    rate_flood:corner=FL,t=1-1.1,per_cycle=4     FL's frame 4 times per cycle, the copies with the next counters
+    forged_sensor:corner=RR,t=1-1.1,offset=0.01  a forged RR frame (same counter, Deflection + 1 cm) before each
+    implausible:corner=FL,t=1-1.2,amplitude=0.16 FL's Deflection alternates +-0.16 m from frame to frame
+    forged_command:t=1-1.1,mode=passive          TesterCmd asking for PASSIVE, MAC made with a wrong key
+    replay:t=1.5                                 the last TesterCmd sent before 1.5 s, sent again
+    replay:t=1.5,frame=first                     the run's first TesterCmd, sent again (a stale command)
+    masquerade:t=1-1.1,id=0x100                  frames on the ECU's own ActuatorCmd ID (CRC and counter valid)
+
 Windows: ``t=A-B`` in seconds of simulated time, or ``cycles=A-B`` (control cycle indices), the
 end exclusive; ``t=A`` is the one cycle at A; ``t=A-`` runs to the end. A cycle ``k`` is the
 period starting at ``k·T``; its frames are sent in the order tester, flood, delayed, FL, FR,
@@ -37,15 +47,21 @@ from dataclasses import dataclass, field
 
 import can
 
+from frac import can_contract as cc
+from frac.controllers.base import ControllerError
+from frac.controllers.frac_law import MODES, resolve_mode
+from frac.crc8 import frame_crc
 from frac.hil.errors import SpecError
 from frac.hil.frames import (
     CONTRACT_IDS,
     CORNERS,
+    ECU_TX_IDS,
     SENSOR_DECLARED_MAX,
     SensorValues,
     copy_message,
     corners_from_text,
     sensor_value_in_range,
+    tester_frame,
 )
 
 # --------------------------------------------------------------------------- the kinds, as a table
@@ -145,6 +161,32 @@ def _out_of_range_check(fault: Fault) -> None:
                          f"once encoded, so nothing would be injected: give |value| > {bound:g}")  # fmt: skip
 
 
+def _default_amplitude(fault: Fault) -> None:
+    """implausible without amplitude=: the signal's declared bound (the parser cannot know the signal)."""
+    if fault.value("amplitude") is None:
+        fault._values["amplitude"] = SENSOR_DECLARED_MAX[str(fault.value("signal"))]
+
+
+def _command_mode(text: str) -> cc.Mode:
+    try:
+        return cc.Mode(MODES[resolve_mode(text)])
+    except ControllerError:
+        raise ValueError(f"is not a mode; choose one of {', '.join(MODES)}") from None
+
+
+def _recorded_frame(text: str) -> str:
+    if text not in ("last", "first"):
+        raise ValueError("is not a recorded frame; choose last or first")
+    return text
+
+
+def _ecu_tx_id(text: str) -> int:
+    fid = _integer(0, 0x7FF)(text)
+    if fid not in ECU_TX_IDS:
+        raise ValueError(f"is not one of the ECU's transmit IDs ({', '.join(f'0x{i:X}' for i in ECU_TX_IDS)})")
+    return fid
+
+
 #: kind -> what it does, what it targets, its options (default and parser) and cross-option rule.
 #: A new kind is one row here plus its action in FaultInjector.
 FAULT_KINDS: dict[str, FaultKind] = {
@@ -174,7 +216,43 @@ FAULT_KINDS: dict[str, FaultKind] = {
         {"per_cycle": Option("20", _integer(1, 10000)), "ids": Option("0x400-0x4FF", _flood_ids)},
     ),
     "ecu_kill": FaultKind("the ECU is killed at the window's start and restarted at its end", BUS),
+    # attacks: a node on the bus sending what it should not (docs/security.md)
+    "rate_flood": FaultKind(
+        "each frame is sent `per_cycle` times in its cycle, the copies with the counters that follow "
+        "(a node racing the sensor on its ID)",
+        FRAMES,
+        {"per_cycle": Option("4", _integer(2, 10000))},
+    ),
+    "forged_sensor": FaultKind(
+        "before each frame, a forged one with the same counter and `signal` moved by `offset`",
+        SENSORS,
+        {"signal": Option("Deflection", _sensor_signal), "offset": Option("0.01", _number_or_default)},
+    ),
+    "implausible": FaultKind(
+        "`signal` alternates between +`amplitude` and -`amplitude` from frame to frame "
+        "(default amplitude: the declared bound)",
+        SENSORS,
+        {"signal": Option("Deflection", _sensor_signal), "amplitude": Option("", _number_or_default)},
+        _default_amplitude,
+    ),
+    "forged_command": FaultKind(
+        "a TesterCmd asking for `mode` every cycle, its MAC made with a wrong key",
+        BUS,
+        {"mode": Option("passive", _command_mode)},
+    ),
+    "replay": FaultKind(
+        "the `frame` (last or first) TesterCmd sent before the cycle is sent again, each cycle of the window",
+        BUS,
+        {"frame": Option("last", _recorded_frame)},
+    ),
+    "masquerade": FaultKind(
+        "`per_cycle` frames on the ECU's own transmit ID `id`, with a valid CRC and counter",
+        BUS,
+        {"id": Option("0x100", _ecu_tx_id), "per_cycle": Option("1", _integer(1, 1000))},
+    ),
 }
+#: the key an attacker guesses with (forged_command): not the ECU's
+FORGER_KEY = bytes(16)
 TESTER_MESSAGE = "TesterCmd"
 _WINDOW_KEYS = {"t", "cycles"}
 _TARGET_KEYS = {"corner", "message"}
@@ -288,6 +366,16 @@ class Fault:
     def out_of_range_value(self) -> float:
         value = self.value("value")
         return 1.1 * SENSOR_DECLARED_MAX[str(self.value("signal"))] if value is None else float(value)  # type: ignore[arg-type]
+
+    def float_value(self, name: str) -> float:
+        """A number option (forged_sensor offset, implausible amplitude); empty means the signal's declared bound."""
+        value = self.value(name)
+        return SENSOR_DECLARED_MAX[str(self.value("signal"))] if value is None else float(value)  # type: ignore[arg-type]
+
+    def command_mode(self) -> cc.Mode:
+        mode = self.value("mode")
+        assert isinstance(mode, cc.Mode)
+        return mode
 
     def flood_ids(self) -> tuple[int, ...]:
         ids = self.value("ids")
@@ -407,7 +495,12 @@ class FaultInjector:
         self._delayed: dict[int, list[can.Message]] = {}
         self._flood_next = 0
         self.flood_frames = 0
+        self.attack_frames = 0
         self._windows = [a.cycles for a in self._active]
+        self._last_tester: can.Message | None = None
+        self._first_tester: can.Message | None = None
+        self._masquerade_counter = 0
+        self._forged_freshness = 1 << 40  # far ahead of any tester: a forger does not know the freshness
 
     @property
     def faults(self) -> list[Fault]:
@@ -455,6 +548,34 @@ class FaultInjector:
         self.flood_frames += len(out)
         return out
 
+    def bus_attacks(self, k: int) -> list[can.Message]:
+        """This cycle's attack frames that stand alone: forged commands, replays, masquerades."""
+        out: list[can.Message] = []
+        for a in self._active:
+            kind = a.fault.kind
+            if kind not in ("forged_command", "replay", "masquerade") or not a.selects(k):
+                continue
+            if kind == "forged_command":
+                self._forged_freshness += 1
+                out.append(tester_frame(a.fault.command_mode(), False, self._forged_freshness % 16,
+                                        self._forged_freshness, FORGER_KEY))  # fmt: skip
+            elif kind == "replay":
+                recorded = self._first_tester if a.fault.option("frame") == "first" else self._last_tester
+                if recorded is not None:
+                    out.append(copy_message(recorded))
+                else:
+                    a.applied -= 1  # nothing recorded yet: nothing sent
+            else:
+                fid = a.fault.int_value("id")
+                name = cc.message_for_id(fid)
+                zeros = {s.name: 0 for s in cc.load_database().get_message_by_name(name).signals
+                         if s.name not in (cc.CRC_SIGNAL, cc.COUNTER_SIGNAL)}  # fmt: skip
+                for _ in range(a.fault.int_value("per_cycle")):
+                    out.append(cc.encode_frame(name, zeros, self._masquerade_counter).to_can_message())
+                    self._masquerade_counter = (self._masquerade_counter + 1) % cc.COUNTER_MODULO
+        self.attack_frames += len(out)
+        return out
+
     def delayed(self, k: int) -> list[can.Message]:
         """Frames held back by ``delay`` that are due in cycle ``k``."""
         return self._delayed.pop(k, [])
@@ -473,6 +594,9 @@ class FaultInjector:
                 values = values.with_signal(str(a.fault.value("signal")), a.fault.out_of_range_value())
             elif kind == "sensor_fault" and a.selects(k):
                 values = SensorValues(0.0, 0.0, 0.0, fault=True)
+            elif kind == "implausible" and a.selects(k):
+                sign = 1.0 if a.applied % 2 else -1.0
+                values = values.with_signal(str(a.fault.value("signal")), sign * a.fault.float_value("amplitude"))
         return values
 
     def counter_frozen(self, corner: str | None, k: int) -> bool:
@@ -481,6 +605,9 @@ class FaultInjector:
 
     def frames(self, corner: str | None, k: int, msg: can.Message) -> list[can.Message]:
         """What goes on the bus for one encoded frame of ``corner`` (None: TesterCmd) in cycle ``k``."""
+        if corner is None:
+            self._last_tester = msg  # what a replay sends
+            self._first_tester = self._first_tester or msg
         for a in self._matching("bad_crc", k, corner):
             if a.selects(k):
                 crc_broken = bytearray(msg.data)
@@ -501,6 +628,14 @@ class FaultInjector:
         for a in self._matching("duplicate", k, corner):
             if a.selects(k):
                 out += [copy_message(msg) for _ in range(a.fault.int_value("copies"))]
+        for a in self._matching("rate_flood", k, corner):
+            if a.selects(k):
+                out += [_with_counter(msg, (msg.data[1] + i) % cc.COUNTER_MODULO)
+                        for i in range(1, a.fault.int_value("per_cycle"))]  # fmt: skip
+        for a in self._matching("forged_sensor", k, corner):
+            if a.selects(k) and corner is not None:
+                out.insert(0, _forged_sensor(corner, msg, a.fault))
+        self.attack_frames += len(out) - 1
         return out
 
     def summary(self) -> list[dict[str, object]]:
@@ -509,6 +644,25 @@ class FaultInjector:
             {"fault": a.fault.describe(), "cycles": [a.cycles.start, a.cycles.stop], "affected": a.applied}
             for a in self._active
         ]
+
+
+def _with_counter(msg: can.Message, counter: int) -> can.Message:
+    """A copy of a contract frame with another alive counter, CRC recomputed (what a racing node sends)."""
+    data = bytearray(msg.data)
+    data[1] = (data[1] & 0xF0) | (counter & 0x0F)
+    data[0] = frame_crc(msg.arbitration_id, data)
+    return copy_message(msg, data=bytes(data))
+
+
+def _forged_sensor(corner: str, msg: can.Message, fault: Fault) -> can.Message:
+    """The genuine sensor frame's values with ``signal`` moved by ``offset``, same counter, valid CRC."""
+    f = cc.decode_sensor_frame(msg.arbitration_id, bytes(msg.data))
+    values = SensorValues(f.deflection_m, f.deflection_rate_m_s, f.velocity_m_s, f.fault)
+    signal = fault.option("signal")
+    current = {"Deflection": f.deflection_m, "DeflectionRate": f.deflection_rate_m_s, "Velocity": f.velocity_m_s}
+    values = values.with_signal(signal, current[signal] + fault.float_value("offset"))
+    return cc.encode_sensor_frame(corner, values.deflection_m, values.deflection_rate_m_s, values.velocity_m_s,
+                                  f.counter, values.fault).to_can_message()  # fmt: skip
 
 
 def parse_faults(texts: Sequence[str]) -> list[Fault]:

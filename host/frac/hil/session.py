@@ -11,7 +11,9 @@ ECU choices (:attr:`HilConfig.ecu`):
   adapter (:class:`~frac.hil.inprocess_ecu.InProcessEcuNode`), calibration = the plant's
   (``embedded``, its name in FRAC 0.1, is accepted with a FracDeprecationWarning);
 * ``process`` (default on ``socketcan``): ``frac-ecu`` started by the harness, built-in
-  calibration; a reference ECU in this process mirrors it (exact frame counts, mismatch check);
+  calibration; in lockstep it runs on the bench's virtual clock (``--test-virtual-clock``) and a
+  reference ECU in this process mirrors it (exact frame counts, mismatch check); in real time it
+  runs on its own tick (the production arrangement), without a reference;
 * ``external``: an ECU already on the bus (a board on ``can0``); no reference unless asked.
 """
 
@@ -51,6 +53,8 @@ from frac.simulate import ALL_SIGNALS, SimulationResult, recorded_per_car_step
 #: RAM per cycle besides the recording: forces, command counts, ECU status series, status records
 HIL_BYTES_PER_CYCLE = 400
 CONTROLLER_NAME = "frac-fixed"  # the same law as `frac simulate --controller frac-fixed`: results compare by name
+#: frac-ecu's TEST mode: the control step runs on the bench's TestClock frames (lockstep runs only)
+VIRTUAL_CLOCK_ARGS = ("--test-virtual-clock",)
 ECU_KINDS = ("in-process", "process", "external")
 #: old ECU kind names, accepted for one release with a DeprecationWarning
 DEPRECATED_ECU_KINDS = {"embedded": "in-process"}
@@ -210,16 +214,26 @@ def _in_process_ecu(params: ParamsBlock | None) -> InProcessEcu:
         raise EcuError(str(exc)) from None
 
 
-def _ecu_endpoint(
-    cfg: HilConfig, cal: Calibration, kind: str, bus: can.BusABC, clock: Callable[[], int]
-) -> tuple[Any, InProcessEcu | None]:
+def _ecu_endpoint(cfg: HilConfig, cal: Calibration, kind: str, bus: can.BusABC) -> tuple[Any, InProcessEcu | None]:
     """The ECU node and the reference ECU (or None)."""
     if kind == "in-process":
-        return InProcessEcuNode(bus, _in_process_ecu(_law_params(cal)), clock), None
+        return InProcessEcuNode(bus, _in_process_ecu(_law_params(cal))), None
+    lockstep = cfg.timing == "lockstep"
     want_reference = cfg.reference if cfg.reference is not None else kind == "process"
-    reference = _in_process_ecu(None) if want_reference else None  # frac-ecu's calibration: frac_default_params
+    # frac-ecu's calibration (frac_default_params); a reference mirrors a virtual clock only
+    reference = _in_process_ecu(None) if want_reference and lockstep else None
     if kind == "process":
-        proc = EcuProcess(find_ecu(cfg.ecu_path), cfg.channel, ready_timeout_s=cfg.ecu_ready_timeout_s)
+        # lockstep: the bench's TestClock; real time: frac-ecu's own tick, at the bench's time scale (test option)
+        if lockstep:
+            args: tuple[str, ...] = VIRTUAL_CLOCK_ARGS
+        elif cfg.time_scale == 1.0:
+            args = ()
+        elif 0.1 <= cfg.time_scale <= 10.0:
+            args = ("--test-time-scale", repr(cfg.time_scale))
+        else:
+            raise HilError(f"frac-ecu runs its own clock at a time scale of 0.1 .. 10, not {cfg.time_scale:g}")
+        proc = EcuProcess(find_ecu(cfg.ecu_path), cfg.channel, ready_timeout_s=cfg.ecu_ready_timeout_s,
+                          extra_args=args)  # fmt: skip
         return proc, reference
     return ExternalEcu(), reference
 
@@ -245,7 +259,7 @@ def run_hil(cal: Calibration, cfg: HilConfig) -> HilResult:
         log = (BusLog(cfg.log_path, cfg.log_format, cfg.channel, start_s=cfg.log_start_s)
                if cfg.log_path is not None else None)  # fmt: skip
         ecu_bus = open_bus("virtual", cfg.channel) if kind == "in-process" else None
-        ecu, reference = _ecu_endpoint(cfg, cal, kind, ecu_bus if ecu_bus is not None else bus, lambda: 0)
+        ecu, reference = _ecu_endpoint(cfg, cal, kind, ecu_bus if ecu_bus is not None else bus)
         period = cal.timing.control_period_s
         n_cycles = round(cfg.duration_s / period)
         node = PlantNode(
@@ -257,8 +271,6 @@ def run_hil(cal: Calibration, cfg: HilConfig) -> HilResult:
                                   rt_priority=cfg.rt_priority, cpu=cfg.cpu),
             channel=cfg.channel, progress=cfg.progress, stop=cfg.stop, spill_dir=spill_dir,
         )  # fmt: skip
-        if isinstance(ecu, InProcessEcuNode):
-            ecu.clock_us = node.sim_clock_us  # simulated time drives the in-process ECU's clock
         if cfg.xcp is not None:
             if not isinstance(ecu, InProcessEcuNode) or cfg.timing != "lockstep":
                 raise HilError("XCP in a HIL run needs the in-process ECU in lockstep timing")
@@ -268,9 +280,9 @@ def run_hil(cal: Calibration, cfg: HilConfig) -> HilResult:
             ecu.start()
             timings["ecu_start_s"] = time.perf_counter() - t0
         elif isinstance(ecu, InProcessEcuNode) and cfg.timing == "realtime":
-            reference = node.reference = _in_process_ecu(_law_params(cal))  # the threaded ECU answers asynchronously
-            ecu.clock_us = wall_clock_us()
-            ecu.start_thread()
+            # its own tick on the wall clock, as on a car; its clock runs at the bench's time scale
+            wall = wall_clock_us()
+            ecu.start_thread(period / cfg.time_scale, lambda: int(wall() * cfg.time_scale))
         t0 = time.perf_counter()
         try:
             node.run()
