@@ -23,8 +23,7 @@ from pathlib import Path
 import numpy as np
 
 from frac.calibration import load_calibration
-from frac.corners import CORNERS
-from frac.frf.closed_loop import measure_frequency_response
+from frac.frf.closed_loop import road_holding_dwell
 from frac.frontier.budget import Frontier, distance_to_frontier
 from frac.frontier.lqr import HEAVE_COSTS
 from frac.frontier.measure import STANDARD_CASES, measure, measure_passive
@@ -32,13 +31,7 @@ from frac.frontier.spectra import RoadSpectrum
 from frac.road import make_road
 from frac.simulate import simulate
 
-DWELL_HZ = np.array([1.0, *np.arange(6.0, 13.01, 0.5)])
 RAMP_HEIGHT_M = 0.05
-
-
-def _dwell(cal, controller):  # type: ignore[no-untyped-def]
-    g = measure_frequency_response(cal, controller, "heave", DWELL_HZ).gains
-    return float(g["bounce_m"][0]), np.array([np.max(g[f"dynamic_tyre_force_n_{c}"][1:]) for c in CORNERS])
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -73,13 +66,16 @@ def main(argv: list[str] | None = None) -> int:
                 table["LQR frontier at default's budget"][case.key] = {
                     "heave_pct": -d.frontier_gain_pp["unweighted"], "wk_pct": -d.frontier_gain_pp["wk"]}  # fmt: skip
     print("[dwell and ramp] ...", file=sys.stderr, flush=True)
-    b1_p, tyre_p = _dwell(default, "passive")
+    ref = road_holding_dwell(default, "passive")
     road = make_road("ramp", default.vehicle)
     ramp_p = simulate(default, "passive", road, road.default_duration_s).metrics()
     for name, (cal, ctrl) in rows.items():
-        b1, tyre = _dwell(cal, ctrl)
+        dw = road_holding_dwell(cal, ctrl)
         ramp = simulate(cal, ctrl, road, road.default_duration_s).metrics()
-        table[name]["dwell"] = {"bounce_1hz_ratio": b1 / b1_p, "tyre_peak_ratio": (tyre / tyre_p).tolist()}
+        table[name]["dwell"] = {
+            "bounce_1hz_ratio": dw.bounce_1hz_m_per_m / ref.bounce_1hz_m_per_m,
+            "tyre_peak_ratio": (dw.tyre_peak_n_per_m / ref.tyre_peak_n_per_m).tolist(),
+        }
         table[name]["ramp"] = {
             "heave_pct": 100 * (ramp["bounce_acc_rms_m_s2"] / ramp_p["bounce_acc_rms_m_s2"] - 1),
             "overshoot_pct": 100 * (ramp["bounce_peak_m"] / RAMP_HEIGHT_M - 1),

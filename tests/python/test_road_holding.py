@@ -14,13 +14,10 @@ import numpy as np
 import pytest
 
 from frac.calibration import Calibration, load_calibration
-from frac.frf.closed_loop import measure_frequency_response
+from frac.frf.closed_loop import RoadHoldingDwell, road_holding_dwell
 from frac.frontier.measure import STANDARD_CASES, Measurement, RoadCase, measure, measure_passive
 from frac.road import make_road
 from frac.simulate import simulate
-
-#: the heave dwell: 1 Hz (body) and 6-13 Hz (around wheel hop, 8-10 Hz here) in 0.5 Hz steps
-DWELL_HZ = np.array([1.0, *np.arange(6.0, 13.01, 0.5)])
 
 
 @pytest.fixture(scope="module")
@@ -66,23 +63,19 @@ def test_default_still_isolates_the_body(iso, case: RoadCase):
 
 
 @pytest.fixture(scope="module")
-def dwell(calibration: Calibration, comfort: Calibration) -> dict[str, dict[str, np.ndarray]]:
+def dwell(calibration: Calibration, comfort: Calibration) -> dict[str, RoadHoldingDwell]:
     runs = {"passive": (calibration, "passive"), "default": (calibration, "frac"), "comfort": (comfort, "frac")}
-    return {name: measure_frequency_response(cal, ctrl, "heave", DWELL_HZ).gains for name, (cal, ctrl) in runs.items()}
-
-
-def _tyre_peaks(gains: dict[str, np.ndarray]) -> np.ndarray:
-    return np.array([np.max(gains[f"dynamic_tyre_force_n_{c}"][1:]) for c in ("FL", "FR", "RL", "RR")])
+    return {name: road_holding_dwell(cal, ctrl) for name, (cal, ctrl) in runs.items()}
 
 
 def test_heave_dwell_tyre_load_peak_at_wheel_hop_at_most_passive_plus_5_percent(dwell):
-    ratio = _tyre_peaks(dwell["default"]) / _tyre_peaks(dwell["passive"])
+    ratio = dwell["default"].tyre_peak_n_per_m / dwell["passive"].tyre_peak_n_per_m
     assert np.all(ratio <= 1.05), ratio  # measured: 0.84/0.86/0.95/0.95
-    assert np.min(_tyre_peaks(dwell["comfort"]) / _tyre_peaks(dwell["passive"])) > 1.2  # +30 ... +147 %
+    assert np.min(dwell["comfort"].tyre_peak_n_per_m / dwell["passive"].tyre_peak_n_per_m) > 1.2  # +30 ... +147 %
 
 
 def test_heave_dwell_bounce_gain_at_1_hz_at_least_60_percent_below_passive(dwell):
-    assert dwell["default"]["bounce_m"][0] <= 0.4 * dwell["passive"]["bounce_m"][0]  # measured: 0.35
+    assert dwell["default"].bounce_1hz_m_per_m <= 0.4 * dwell["passive"].bounce_1hz_m_per_m  # measured: 0.35
 
 
 def test_limited_ramp_comfort_without_overshoot_or_gap_loss(calibration: Calibration):

@@ -381,3 +381,23 @@ def measure_frequency_response(
     cases = [DwellCase(excitation, f, payload_kg) for f in freqs]
     estimates = run_dwells(cal, controller, cases, settings, progress=progress, limits=limits)
     return _response(controller, excitation, payload_kg, dict(zip(freqs, estimates, strict=True)), settings)
+
+
+#: the road-holding heave dwell of issue 9 (docs/control-law.md §6): 1 Hz (the body) and 6-13 Hz in
+#: 0.5 Hz steps (around wheel hop, 8-10 Hz on the default car)
+ROAD_HOLDING_DWELL_HZ = np.array([1.0, *np.arange(6.0, 13.01, 0.5)])
+
+
+@dataclass(frozen=True)
+class RoadHoldingDwell:
+    """Heave sine dwell figures of one controller: bounce gain at 1 Hz and the wheel-band tyre-load peaks."""
+
+    bounce_1hz_m_per_m: float
+    tyre_peak_n_per_m: np.ndarray  # (4,) FL, FR, RL, RR: max over 6-13 Hz
+
+
+def road_holding_dwell(cal: Calibration, controller: str) -> RoadHoldingDwell:
+    """:data:`ROAD_HOLDING_DWELL_HZ` heave dwell of ``controller`` on ``cal``'s car."""
+    g = measure_frequency_response(cal, controller, "heave", ROAD_HOLDING_DWELL_HZ).gains
+    peaks = np.array([np.max(g[f"dynamic_tyre_force_n_{c}"][1:]) for c in CORNERS])
+    return RoadHoldingDwell(float(g["bounce_m"][0]), peaks)
