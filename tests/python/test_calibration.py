@@ -272,3 +272,12 @@ def test_the_default_calibration_loads_unchanged() -> None:
     """The validator refuses nothing of the shipped file and changes no value (metrics stay identical)."""
     data = tomllib.loads(DEFAULT_CALIBRATION_PATH.read_text(encoding="utf-8"))
     assert parse_calibration(data) == parse_calibration(data, check_consumers=False) == load_calibration()
+
+
+def test_a_damping_above_the_split_without_a_split_is_refused_and_missing_split_keys_mean_no_split() -> None:
+    msg = _error({"frac.damping_split_hz": 0.0})  # the default's C0_hi differs from its C0
+    assert "'frac.damping_split_hz' is 0 (no split)" in msg
+    doc = with_values({})
+    del doc["frac"]["damping_split_hz"], doc["frac"]["nominal_damping_above_split_n_s_per_m"]
+    g = parse_calibration(doc).frac  # a calibration written before the split: the paper's damper term
+    assert g.damping_split_hz == 0.0 and g.nominal_damping_above_split_n_s_per_m == g.nominal_damping_n_s_per_m
