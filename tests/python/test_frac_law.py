@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 import math
 
 import numpy as np
@@ -181,8 +182,6 @@ def test_damping_split_state_is_the_first_order_low_pass_of_the_deflection_rate(
 
 
 def test_damping_split_with_equal_dampings_is_no_split_and_f_c_0_is_the_paper_law():
-    import dataclasses
-
     c_veh = DEFAULT.vehicle.damping_n_s_per_m
     equal = dataclasses.replace(DEFAULT, frac=dataclasses.replace(
         DEFAULT.frac, nominal_damping_n_s_per_m=c_veh, nominal_damping_above_split_n_s_per_m=c_veh))  # fmt: skip
