@@ -642,7 +642,7 @@ def _cmd_hil(args: argparse.Namespace) -> int:
                 write_hil_results(exc.partial, out_dir, args.format, plots=False)
                 print(f"kept {exc.partial.completed_cycles} cycles of results and the bus log in {out_dir}",
                       file=sys.stderr)  # fmt: skip
-            if isinstance(exc.__cause__, KeyboardInterrupt):
+            if exc.__cause__ is not None and interrupts.is_interrupt(exc.__cause__):
                 raise KeyboardInterrupt from None  # the folder is marked interrupted; main(): exit 130
             raise CliError(str(exc)) from None
         except (HilError, SilError) as exc:
@@ -1038,6 +1038,8 @@ def main(argv: Sequence[str] | None = None) -> int:
     except KeyboardInterrupt:  # a second signal while the first one was handled
         return _interrupted(args)
     except Exception as exc:
+        if interrupts.is_interrupt(exc):  # the signal surfaced as a library's cleanup error (zipfile, ...)
+            return _interrupted(args)
         return _failed(exc, debug)
     finally:
         threading.excepthook = previous_hook

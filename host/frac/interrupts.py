@@ -45,6 +45,24 @@ def _handler(signum: int, frame: FrameType | None) -> None:
     raise KeyboardInterrupt
 
 
+def is_interrupt(exc: BaseException) -> bool:
+    """True for a KeyboardInterrupt, and for an exception raised while one was unwinding.
+
+    A signal that lands inside a library's cleanup can come out as another exception with the
+    interrupt as its ``__context__``: numpy's ``savez`` interrupted mid-write raises zipfile's
+    ``ValueError: Can't close the ZIP file while there is an open writing handle``. That run was
+    interrupted, not broken, and is reported so.
+    """
+    seen: set[int] = set()
+    e: BaseException | None = exc
+    while e is not None and id(e) not in seen:
+        if isinstance(e, KeyboardInterrupt):
+            return True
+        seen.add(id(e))
+        e = e.__cause__ or e.__context__
+    return False
+
+
 @contextlib.contextmanager
 def stop_on_signals() -> Iterator[threading.Event]:
     """SIGINT and SIGTERM raise KeyboardInterrupt (main thread only); the previous handlers come back after."""

@@ -185,7 +185,8 @@ class ResultsDir:
 
     ``with ResultsDir(out, "simulate", overwrite=args.overwrite, calibrations=[cal.source]) as rd:``
     claims the folder (or raises :class:`ResultsDirError`), and on leaving writes the final
-    status: ``complete``, ``interrupted`` (KeyboardInterrupt: SIGINT or SIGTERM) or ``failed``
+    status: ``complete``, ``interrupted`` (KeyboardInterrupt: SIGINT or SIGTERM, also when it surfaced as
+    another exception raised during its unwinding, see :func:`frac.interrupts.is_interrupt`) or ``failed``
     (any other exception, whose first line is the reason; the exception propagates).
     """
 
@@ -219,7 +220,7 @@ class ResultsDir:
             return
         if exc is None:
             self.finish("complete")
-        elif isinstance(exc, KeyboardInterrupt):
+        elif interrupts.is_interrupt(exc):
             self.finish("interrupted", interrupts.last_signal() or "SIGINT")
         else:
             text = str(exc).strip().splitlines()

@@ -144,3 +144,22 @@ def test_metrics_of_an_interrupted_simulate_say_they_are_incomplete(tmp_path: Pa
     assert metrics["complete"] is False and list(metrics["controllers"]) == ["passive"]
     assert metrics["settings"]["controllers_requested"] == ["passive", "frac"]
     assert assert_complete_or_marked(out, "SIGINT") == "interrupted"
+
+
+def test_a_signal_that_surfaces_as_a_cleanup_error_is_still_an_interrupt(tmp_path: Path, monkeypatch) -> None:
+    """Found by CI under load: SIGINT inside numpy's savez made zipfile raise ``ValueError: Can't close the ZIP
+    file while there is an open writing handle`` with the KeyboardInterrupt as its context; the run was marked
+    'failed' and frac exited 70 (internal error). It is an interrupt: run.json 'interrupted', exit 130."""
+    import numpy as np
+
+    def interrupted_savez(*args: object, **kwargs: object) -> None:
+        try:
+            raise KeyboardInterrupt
+        except KeyboardInterrupt:
+            raise ValueError("Can't close the ZIP file while there is an open writing handle on it.") from None
+
+    monkeypatch.setattr(np, "savez_compressed", interrupted_savez)
+    out = tmp_path / "sim"
+    assert cli.main([*SIM, "--out", str(out)]) == 130
+    assert assert_complete_or_marked(out, "SIGINT") == "interrupted"
+    assert not any(p.name.startswith(".frac-tmp") for p in out.iterdir())
