@@ -126,7 +126,8 @@ typedef enum {
 /** Why a corner is not controlled (EcuStatus.Degrade*): the DBC value table's raw values. */
 typedef enum {
     FRAC_APP_FAULT_NONE = 0,
-    FRAC_APP_FAULT_TIMEOUT = 1,      /**< no E2E-valid frame for FRAC_APP_SENSOR_TIMEOUT_PERIODS periods */
+    FRAC_APP_FAULT_TIMEOUT = 1,      /**< no E2E-valid frame for FRAC_APP_SENSOR_TIMEOUT_PERIODS periods, fewer than
+                                          that many refused (silence); more refused: the refusal's reason */
     FRAC_APP_FAULT_SENSOR = 2,       /**< frame with SensorFault = 1 */
     FRAC_APP_FAULT_OUT_OF_RANGE = 3, /**< raw value outside the DBC's declared [min, max] */
     FRAC_APP_FAULT_BAD_FRAMES = 4,   /**< leaky bucket reached FRAC_APP_BAD_LIMIT through transport/E2E failures */
@@ -260,6 +261,7 @@ typedef struct {
     uint8_t bad_level;        /**< leaky bucket, 0..FRAC_APP_BAD_LIMIT */
     bool alive;               /**< not timed out: supervised by the timeout clock */
     bool arrived;             /**< last_arrival_us is valid */
+    uint8_t refused;          /**< frames refused since the last E2E-valid one (saturates at 255) */
 } frac_app_rx;
 
 /** Input and output state of one corner. */

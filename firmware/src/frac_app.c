@@ -282,6 +282,14 @@ static void note_e2e(frac_app_corner *c, frac_app_e2e_status status)
     }
 }
 
+/* One more frame refused since the ID's last E2E-valid one (saturating: only ">= timeout_periods" matters). */
+static void note_refused(frac_app_rx *rx)
+{
+    if (rx->refused < UINT8_MAX) {
+        rx->refused = (uint8_t)(rx->refused + 1u);
+    }
+}
+
 /*
  * A frame on a known ID failed a check: count it (one counter per frame), and for a sensor raise
  * the leaky bucket (the corner faults with `reason` at the limit) and note its E2E status; for
@@ -292,6 +300,7 @@ static void reject(frac_app *app, const rx_check *chk, uint32_t *counter, frac_a
 {
     frac_app_rx *rx = &app->rx[chk->slot];
     count(counter);
+    note_refused(rx);
     if (chk->kind == (uint8_t)RX_COMMAND) {
         app->tester.verdict_held = (uint8_t)verdict;
         return;
@@ -320,6 +329,7 @@ static void rx_valid(frac_app *app, const rx_check *chk, uint32_t now_us)
     size_t i;
     rx->alive = true;
     rx->last_valid_us = now_us;
+    rx->refused = 0u;
     if (!app->grace_started) {
         /* Start-up: a corner never heard of gets one timeout from the first sensor frame of
          * any corner, then times out (counted, FAULT). */
@@ -334,6 +344,13 @@ static void rx_valid(frac_app *app, const rx_check *chk, uint32_t now_us)
 }
 
 /* The message has been silent (or sent only rejected frames) for its timeout. */
+/*
+ * No E2E-valid frame on the ID for its timeout. The corner's reason says which: TIMEOUT if the ID
+ * went (nearly) silent; the refusal's reason (TOO_FAST for a flood, BAD_FRAMES, ...) if at least
+ * timeout_periods frames arrived since the last valid one and every one was refused - a flood that
+ * starves the genuine sensor is reported as the flood, not as a dead sensor. Either way it is counted
+ * as a timeout.
+ */
 static void message_timed_out(frac_app *app, const rx_check *chk)
 {
     frac_app_rx *rx = &app->rx[chk->slot];
@@ -341,7 +358,11 @@ static void message_timed_out(frac_app *app, const rx_check *chk)
     rx->e2e.synced = false; /* the first frame after the silence resynchronises */
     count(&app->counters.timeout);
     if (chk->corner != NO_CORNER) {
-        corner_fault(app, chk->corner, FRAC_APP_FAULT_TIMEOUT);
+        const frac_app_corner *c = &app->corner[chk->corner];
+        const bool refused_not_silent = rx->refused >= chk->timeout_periods &&
+                                        c->rejected_reason != (uint8_t)FRAC_APP_FAULT_NONE;
+        corner_fault(app, chk->corner,
+                     refused_not_silent ? (frac_app_fault_reason)c->rejected_reason : FRAC_APP_FAULT_TIMEOUT);
     }
 }
 

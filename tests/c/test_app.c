@@ -533,6 +533,96 @@ static void test_flood_on_one_id_never_steps_and_degrades_only_that_corner(void 
     assert_counters_balanced(&r->app);
 }
 
+/*
+ * The timeout's reason tells a starved sensor from a dead one. FL floods for two periods (18 frames
+ * 50 us apart each period; only the first is accepted), its genuine frame right after the flood is
+ * refused as too fast, and the next one finds the timeout expired when it arrives: the reason is
+ * TOO_FAST (36 frames came and all were refused), not TIMEOUT, and it stays so until FL recovers.
+ * FL then sends one bad-CRC frame and goes silent: TIMEOUT (one refusal is not a starved sensor). RL sends
+ * a bad-CRC frame every period: the timeout names the refusal (BAD_FRAMES).
+ */
+static void test_timeout_under_a_flood_says_too_fast_and_silence_says_timeout(void **state)
+{
+    rig *r = &g_rig;
+    frac_app_sample s[4];
+    uint32_t k, n, i;
+    (void)state;
+    rig_init(r);
+    for (k = 0u; k < 10u; ++k) {
+        for (i = 0u; i < 4u; ++i) {
+            s[i] = cycle_sample(k, i);
+        }
+        rig_cycle(r, s, 0xFu);
+    }
+    for (; k < 12u; ++k) {
+        for (n = 0u; n < 18u; ++n) {
+            const frac_can_frame f = sensor_frame(0u, r->counter[0], cycle_sample(k, 0u), false);
+            r->counter[0] = frac_e2e_counter_next(r->counter[0]);
+            rig_feed(r, &f, r->base + 50u * n);
+        }
+        for (i = 0u; i < 4u; ++i) {
+            s[i] = cycle_sample(k, i);
+        }
+        rig_cycle(r, s, 0xEu);
+        assert_int_equal(frac_app_corner_reason(&r->app, 0u), FRAC_APP_FAULT_TOO_FAST);
+    }
+    for (i = 0u; i < 4u; ++i) {
+        s[i] = cycle_sample(k, i);
+    }
+    rig_cycle(r, s, 0xFu); /* k = 12: FL's genuine frame 250 us after the flood: too fast */
+    ++k;
+    assert_int_equal(frac_app_get_counters(&r->app)->timeout, 0u);
+    assert_int_equal(frac_app_get_counters(&r->app)->too_fast, 17u + 18u + 1u); /* only the first flood frame passed */
+    for (i = 0u; i < 4u; ++i) {
+        s[i] = cycle_sample(k, i);
+    }
+    rig_cycle(r, s, 0xFu); /* k = 13: FL's frame passes, after the timeout its arrival found (3.1 ms > 3 ms) */
+    ++k;
+    assert_int_equal(frac_app_get_counters(&r->app)->timeout, 1u);
+    for (; frac_app_corner_status(&r->app, 0u) == FRAC_APP_CORNER_FAULT; ++k) {
+        assert_true(k < 14u + 2u * FRAC_APP_RECOVERY_FRAMES);
+        assert_int_equal(frac_app_corner_reason(&r->app, 0u), FRAC_APP_FAULT_TOO_FAST); /* until recovered */
+        for (i = 0u; i < 4u; ++i) {
+            s[i] = cycle_sample(k, i);
+        }
+        rig_cycle(r, s, 0xFu);
+    }
+    assert_int_equal(k, 13u + FRAC_APP_RECOVERY_FRAMES);
+    {
+        frac_can_frame bad = sensor_frame(0u, r->counter[0], cycle_sample(k, 0u), false);
+        bad.data[0] ^= 0x01u;
+        rig_feed(r, &bad, r->base + 100u); /* FL (its 36 refusals forgotten at its first valid frame): one bad frame, then silent */
+    }
+    for (n = 0u; n < 4u; ++n, ++k) {
+        for (i = 0u; i < 4u; ++i) {
+            s[i] = cycle_sample(k, i);
+        }
+        rig_cycle(r, s, 0xEu);
+    }
+    assert_int_equal(frac_app_get_counters(&r->app)->timeout, 2u);
+    assert_int_equal(frac_app_corner_status(&r->app, 0u), FRAC_APP_CORNER_FAULT);
+    assert_int_equal(frac_app_corner_reason(&r->app, 0u), FRAC_APP_FAULT_TIMEOUT);
+    /* RL: a bad-CRC frame every period, exactly timeout_periods of them before the timeout, still below the
+     * leaky bucket's limit: the timeout names the refusal, BAD_FRAMES */
+    for (n = 0u; n < 4u; ++n, ++k) {
+        frac_can_frame bad = sensor_frame(2u, r->counter[2], cycle_sample(k, 2u), false);
+        r->counter[2] = frac_e2e_counter_next(r->counter[2]);
+        bad.data[0] ^= 0x01u;
+        rig_feed(r, &bad, r->base + 200u);
+        for (i = 0u; i < 4u; ++i) {
+            s[i] = cycle_sample(k, i);
+        }
+        rig_cycle(r, s, 0xAu);
+        if (frac_app_corner_status(&r->app, 2u) == FRAC_APP_CORNER_FAULT) {
+            break;
+        }
+    }
+    assert_int_equal(frac_app_get_counters(&r->app)->timeout, 3u);
+    assert_int_equal(frac_app_get_counters(&r->app)->bad_crc, 1u + FRAC_APP_SENSOR_TIMEOUT_PERIODS);
+    assert_int_equal(frac_app_corner_reason(&r->app, 2u), FRAC_APP_FAULT_BAD_FRAMES);
+    assert_counters_balanced(&r->app);
+}
+
 /* Issue 10: one bad-CRC FL frame shifted FR/RL/RR one period for the rest of the run. Now FL holds its
  * previous sample for that step and every other corner stays on the reference's samples, exactly. */
 static void test_one_bad_frame_shifts_no_other_corner(void **state)
@@ -1325,6 +1415,7 @@ int main(void)
         cmocka_unit_test(test_output_stage_slew_and_ramps),
         cmocka_unit_test(test_good_stream_one_step_per_tick),
         cmocka_unit_test(test_flood_on_one_id_never_steps_and_degrades_only_that_corner),
+        cmocka_unit_test(test_timeout_under_a_flood_says_too_fast_and_silence_says_timeout),
         cmocka_unit_test(test_one_bad_frame_shifts_no_other_corner),
         cmocka_unit_test(test_dropped_sensor_holds_times_out_ramps_and_recovers),
         cmocka_unit_test(test_startup_dead_corner_times_out),

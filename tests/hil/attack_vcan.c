@@ -14,7 +14,7 @@
  *
  * Scenarios:
  *   rate      150 periods of plausible sensor sets (one every >= 1 ms, never two closer: no catch-up bursts),
- *             then 1000 valid FL frames as fast as the socket takes them, then 100 periods of sets:
+ *             then 1000 valid FL frames as fast as the socket takes them, then 105 periods of sets:
  *             ActuatorCmds counted per phase (the ECU's tick, not the frames, sets the rate), and the
  *             EcuStatus degradation reasons seen.
  *   tester    authenticated TesterCmds (the library's SecOC sender, development key): PASSIVE, FUZZY; a
@@ -290,7 +290,7 @@ static void scenario_rate(bus *b)
         b->counter[0] = (uint8_t)((b->counter[0] + 1u) & 0x0Fu);
     }
     t2 = now_s();
-    drain(b, 5.0 * g_period_s);
+    periods(b, 5); /* the genuine sensors go on: FL recovers only after FRAC_APP_RECOVERY_FRAMES good frames */
     t3 = now_s();
     cmds_flood = b->cmds;
     periods(b, 100);

@@ -256,7 +256,9 @@ class HilBusCases:
         zero = assert_ramps_to_zero(f[:, FL], s + 2)
         assert np.all(f[zero : s + 14, FL] == 0) and np.all(f[s + 14 : s + 50, FL] != 0)
         (record,) = status_in(hil, s + 1, s + STATUS_EVERY + 1)  # steps of cycles s .. s+9: worst = NOT_AVAILABLE
-        assert record.e2e_status[FL] == "NOT_AVAILABLE" and record.degrade[FL] == "TIMEOUT"
+        # the sensor kept sending, every frame refused (3 repeats at the timeout): the reason is the refusal, not
+        # silence (frac_app.c message_timed_out)
+        assert record.e2e_status[FL] == "NOT_AVAILABLE" and record.degrade[FL] == "BAD_FRAMES"
 
     def test_delayed_frames_are_used_one_period_late_without_a_fault(self, calibration: Calibration) -> None:
         a, b = cycle(FAULT_START_S), cycle(FAULT_END_S)
