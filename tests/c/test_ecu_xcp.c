@@ -182,7 +182,10 @@ static void put_u32(uint8_t *p, uint32_t v)
     p[3] = (uint8_t)(v >> 24);
 }
 
-/* SHORT_DOWNLOAD of one int32 at an XCP address; returns the response's first two bytes (PID, code). */
+/* SHORT_DOWNLOAD of one int32 at an XCP address; returns PID << 8 | ERR code: 0xFF00 for the positive
+ * response, which is the PID alone (len 1), 0xFEcc for an ERR (len 2). Only the response's own bytes are
+ * read: bytes past a frame's len are don't-care (frac_port.h) and here are the slave's uninitialised
+ * stack, so reading data[1] of a positive response made the result depend on the optimisation level. */
 static uint16_t write_i32(ecu *e, uint32_t address, int32_t value)
 {
     uint8_t req[12] = { 0xED, 4u, 0u, 0u };
@@ -191,7 +194,13 @@ static uint16_t write_i32(ecu *e, uint32_t address, int32_t value)
     put_u32(&req[8], (uint32_t)value);
     r = xcp(e, req, 12u);
     assert_non_null(r);
-    return (uint16_t)((r->data[0] << 8) | r->data[1]);
+    if (r->data[0] == 0xFFu) {
+        assert_int_equal(r->len, 1u);
+        return 0xFF00u;
+    }
+    assert_int_equal(r->data[0], 0xFEu);
+    assert_int_equal(r->len, 2u);
+    return (uint16_t)(0xFE00u | r->data[1]);
 }
 
 static int16_t act_force(const frac_can_frame *f, uint32_t corner)
@@ -309,6 +318,8 @@ static void test_wrong_key_closes_and_locks_out(void **state)
         g_a.now += FRAC_ECU_XCP_LOCKOUT_US - 1u;
         r = xcp(&g_a, get_seed, 3u);
         assert_non_null(r);
+        assert_int_equal(r->data[0], 0xFEu);
+        assert_int_equal(r->len, 2u);
         assert_int_equal(r->data[1], FRAC_XCP_ERR_RESOURCE_TEMPORARY_NOT_ACCESSIBLE);
         g_a.now += 1u;
     }
