@@ -48,14 +48,11 @@ cmake_build_and_test() { # dir, extra cmake args...
     ctest --test-dir "$dir" --output-on-failure -j "$JOBS" ${CTEST_EXCLUDE:+-E "^(${CTEST_EXCLUDE})\$"}
 }
 
-# gcc, -O0 with --coverage. test_ecu_xcp is left out HERE ONLY: it fails at -O0 and with --coverage (passes
-# at RelWithDebInfo: an optimisation-dependent defect of issue 16's code or test, to be fixed there); the
-# clang and sanitizer stages still run it. The counters of the C tests here and of the Python tests (stage python, which
+# gcc, -O0 with --coverage. The counters of the C tests here and of the Python tests (stage python, which
 # loads this build's libfrac_sil.so) add up in build/ci-gcc; the coverage stage reads them.
 stage_c_gcc() {
   [[ -d build/ci-gcc ]] && find build/ci-gcc -name '*.gcda' -delete
-  CTEST_EXCLUDE=test_ecu_xcp cmake_build_and_test build/ci-gcc -DCMAKE_C_COMPILER=gcc -DCMAKE_BUILD_TYPE=Debug \
-    -DCMAKE_C_FLAGS=--coverage
+  cmake_build_and_test build/ci-gcc -DCMAKE_C_COMPILER=gcc -DCMAKE_BUILD_TYPE=Debug -DCMAKE_C_FLAGS=--coverage
 }
 stage_c_clang() { cmake_build_and_test build/ci-clang -DCMAKE_C_COMPILER=clang; }
 
