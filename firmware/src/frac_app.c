@@ -329,7 +329,6 @@ static void rx_valid(frac_app *app, const rx_check *chk, uint32_t now_us)
     size_t i;
     rx->alive = true;
     rx->last_valid_us = now_us;
-    rx->refused = 0u;
     if (!app->grace_started) {
         /* Start-up: a corner never heard of gets one timeout from the first sensor frame of
          * any corner, then times out (counted, FAULT). */
@@ -341,6 +340,7 @@ static void rx_valid(frac_app *app, const rx_check *chk, uint32_t now_us)
             }
         }
     }
+    rx->refused = 0u;
 }
 
 /* The message has been silent (or sent only rejected frames) for its timeout. */

@@ -538,7 +538,7 @@ static void test_flood_on_one_id_never_steps_and_degrades_only_that_corner(void 
  * 50 us apart each period; only the first is accepted), its genuine frame right after the flood is
  * refused as too fast, and the next one finds the timeout expired when it arrives: the reason is
  * TOO_FAST (36 frames came and all were refused), not TIMEOUT, and it stays so until FL recovers.
- * FL then sends one bad-CRC frame and goes silent: TIMEOUT (one refusal is not a starved sensor). RL sends
+ * FL then sends two bad-CRC frames and goes silent: TIMEOUT (fewer refusals than timeout periods is silence). RL sends
  * a bad-CRC frame every period: the timeout names the refusal (BAD_FRAMES).
  */
 static void test_timeout_under_a_flood_says_too_fast_and_silence_says_timeout(void **state)
@@ -588,10 +588,10 @@ static void test_timeout_under_a_flood_says_too_fast_and_silence_says_timeout(vo
         rig_cycle(r, s, 0xFu);
     }
     assert_int_equal(k, 13u + FRAC_APP_RECOVERY_FRAMES);
-    {
+    for (n = 0u; n < 2u; ++n) { /* FL (its 36 refusals forgotten at its first valid frame): two bad frames, then silent */
         frac_can_frame bad = sensor_frame(0u, r->counter[0], cycle_sample(k, 0u), false);
         bad.data[0] ^= 0x01u;
-        rig_feed(r, &bad, r->base + 100u); /* FL (its 36 refusals forgotten at its first valid frame): one bad frame, then silent */
+        rig_feed(r, &bad, r->base + 100u + 700u * n);
     }
     for (n = 0u; n < 4u; ++n, ++k) {
         for (i = 0u; i < 4u; ++i) {
@@ -618,7 +618,7 @@ static void test_timeout_under_a_flood_says_too_fast_and_silence_says_timeout(vo
         }
     }
     assert_int_equal(frac_app_get_counters(&r->app)->timeout, 3u);
-    assert_int_equal(frac_app_get_counters(&r->app)->bad_crc, 1u + FRAC_APP_SENSOR_TIMEOUT_PERIODS);
+    assert_int_equal(frac_app_get_counters(&r->app)->bad_crc, 2u + FRAC_APP_SENSOR_TIMEOUT_PERIODS);
     assert_int_equal(frac_app_corner_reason(&r->app, 2u), FRAC_APP_FAULT_BAD_FRAMES);
     assert_counters_balanced(&r->app);
 }
