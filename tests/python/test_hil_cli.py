@@ -190,14 +190,17 @@ def test_realtime_on_the_virtual_bus_reports_its_figures(tmp_path: Path, capsys:
 def test_realtime_misses_beyond_max_missed_fail_the_run_after_writing_it(
     tmp_path: Path, capsys: pytest.CaptureFixture[str]
 ) -> None:
-    """At 20x real time (a 50 µs wall-clock period) no Python cycle keeps its deadline."""
+    """At 20x real time (a 50 µs wall-clock period) no Python cycle keeps its deadline: its command is late, or
+    (when the in-process ECU answers at once) the plant itself wakes more than a period late - either way the
+    cycle missed real time (on a busy machine CI saw 0 late commands and every cycle an overrun)."""
     rc, _, stderr = run_cli(["hil", "--timing", "realtime", "--time-scale", "20", "--duration", "0.2", "--quiet",
                              "--no-plots", "--out", str(tmp_path)], capsys)  # fmt: skip
     rt = json.loads((tmp_path / "hil.json").read_text())["realtime"]
-    assert rt["deadline_misses"] >= 20
+    assert rt["failed_cycles"] >= 20
+    assert max(rt["deadline_misses"], rt["overruns"]) <= rt["failed_cycles"] <= rt["deadline_misses"] + rt["overruns"]
     assert rc == 1
     verdict = [line for line in stderr.splitlines() if "real time FAILED" in line]
-    assert len(verdict) == 1 and f"{rt['deadline_misses']} of 200 deadlines missed" in verdict[0]
+    assert len(verdict) == 1 and f"{rt['failed_cycles']} of 200 deadlines missed" in verdict[0]
     assert "> 0.1 %" in verdict[0]
 
 

@@ -55,18 +55,27 @@ class RealTimeReport:
     overruns: int
     lateness: Stats | None = None
     setup: str = ""  # what the node got: affinity, scheduling policy, GC (said when not permitted)
+    failed_cycles: int = 0  # cycles with a deadline miss OR an overrun: the cycles that did not keep real time
 
     @property
     def miss_fraction(self) -> float:
         """Deadline misses / cycles (0 for an empty run)."""
         return self.deadline_misses / self.cycles if self.cycles else 0.0
 
+    @property
+    def failed_fraction(self) -> float:
+        """Cycles that did not keep real time (a deadline miss or an overrun) / cycles (0 for an empty run)."""
+        return self.failed_cycles / self.cycles if self.cycles else 0.0
+
     def verdict(self, max_missed_fraction: float) -> str | None:
-        """One line when the misses exceed ``max_missed_fraction`` (e.g. 0.001), else None."""
-        if self.miss_fraction <= max_missed_fraction:
+        """One line when more than ``max_missed_fraction`` (e.g. 0.001) of the cycles did not keep real time:
+        their command was late or missing, or the plant itself woke more than one period late (an answer
+        that was "on time" only because the plant was late too is not real time). None otherwise."""
+        if self.failed_fraction <= max_missed_fraction:
             return None
-        return (f"real time FAILED: {self.deadline_misses} of {self.cycles} deadlines missed "
-                f"({100 * self.miss_fraction:.2f} % > {100 * max_missed_fraction:g} %)")  # fmt: skip
+        return (f"real time FAILED: {self.failed_cycles} of {self.cycles} deadlines missed "
+                f"({100 * self.failed_fraction:.2f} % > {100 * max_missed_fraction:g} %: {self.deadline_misses} "
+                f"commands late or missing, {self.overruns} plant wake-ups more than a period late)")  # fmt: skip
 
     def as_dict(self) -> dict[str, object]:
         return asdict(self)
@@ -84,7 +93,8 @@ class RealTimeReport:
         out.append(f"  jitter (wake-up interval - period):              {jitter}")
         out.append(f"  deadline misses {self.deadline_misses} = {100 * self.miss_fraction:.3f} % (late commands "
                    f"{self.late_commands}, never answered {self.missing_commands}), "
-                   f"plant overruns {self.overruns}")  # fmt: skip
+                   f"plant overruns {self.overruns}; cycles that missed real time {self.failed_cycles} = "
+                   f"{100 * self.failed_fraction:.3f} %")  # fmt: skip
         return out
 
 
@@ -104,7 +114,9 @@ class RealTimeMonitor:
         self.deadline_misses = 0
         self.late_commands = 0
         self.overruns = 0
+        self.failed_cycles = 0
         self.cycles = 0
+        self._cycle_failed = False
 
     def woke(self, deadline: float, now: float) -> None:
         late = max(0.0, now - deadline)
@@ -116,8 +128,10 @@ class RealTimeMonitor:
         else:
             self.jitter_s.append(jitter)
         self.cycles += 1
-        if late > self.period_s:
+        self._cycle_failed = late > self.period_s
+        if self._cycle_failed:
             self.overruns += 1
+            self.failed_cycles += 1
 
     def answered(self, latency_s: float, on_time: bool) -> None:
         self.latency_s.append(latency_s)
@@ -126,6 +140,9 @@ class RealTimeMonitor:
 
     def missed(self) -> None:
         self.deadline_misses += 1
+        if not self._cycle_failed:  # an overrun cycle is counted once
+            self._cycle_failed = True
+            self.failed_cycles += 1
 
     def report(self) -> RealTimeReport:
         missing = max(0, self.deadline_misses - self.late_commands)
@@ -133,4 +150,5 @@ class RealTimeMonitor:
         jitter = [*self._jitter[1:n].tolist(), *self.jitter_s]
         return RealTimeReport(self.cycles, self.period_s, self.time_scale, Stats.of(self.latency_s),
                               Stats.of(jitter), self.deadline_misses, self.late_commands, missing,
-                              self.overruns, Stats.of(self._lateness[:n].tolist()), self.setup)  # fmt: skip
+                              self.overruns, Stats.of(self._lateness[:n].tolist()), self.setup,
+                              self.failed_cycles)  # fmt: skip
