@@ -22,6 +22,7 @@ import pytest
 from scipy import linalg, signal
 
 from frac.calibration import Calibration
+from frac.cli import main
 from frac.corners import CORNERS
 from frac.frontier.budget import Budget, BudgetError, Frontier, distance_to_frontier
 from frac.frontier.lqr import CostWeights, Gain, closed_loop, closed_loop_figures, closed_loop_variances, lqr_gain
@@ -312,17 +313,23 @@ def _frac(args: list[str]) -> subprocess.CompletedProcess[str]:
         (["--seeds", "0"], "--seeds must be >= 1"),
     ],
 )
-def test_frontier_command_rejects_bad_input_in_one_line(tmp_path: Path, args: list[str], message: str):
-    res = _frac(["frontier", *args, "--out", str(tmp_path / "out")])
-    assert res.returncode == 2
-    assert message in res.stderr and len(res.stderr.strip().splitlines()) == 1 and "Traceback" not in res.stderr
+def test_frontier_command_rejects_bad_input_in_one_line(
+    tmp_path: Path, args: list[str], message: str, capsys: pytest.CaptureFixture[str]
+):
+    rc = main(["frontier", *args, "--out", str(tmp_path / "out")])
+    err = capsys.readouterr().err
+    assert rc == 2
+    assert message in err and len(err.strip().splitlines()) == 1 and "Traceback" not in err
+    assert not (tmp_path / "out").exists(), "a refused command writes nothing"
 
 
-def test_frontier_command_writes_a_complete_json_and_plots(tmp_path: Path):
+def test_frontier_command_writes_a_complete_json_and_plots(tmp_path: Path, capsys: pytest.CaptureFixture[str]):
+    """In this process (``frac.cli.main``, as the ``frac`` entry point calls it), so coverage sees the command."""
     out = tmp_path / "fr"
-    res = _frac(["frontier", "--road-class", "C", "--speed", "20", "--no-measure", "--travel-scales", "1",
-                 "--tyre-scales", "1", "--out", str(out)])  # fmt: skip
-    assert res.returncode == 0, res.stderr
+    rc = main(["frontier", "--road-class", "C", "--speed", "20", "--no-measure", "--travel-scales", "1",
+               "--tyre-scales", "1", "--out", str(out)])  # fmt: skip
+    res = capsys.readouterr()
+    assert rc == 0, res.err
     doc = json.loads((out / "frontier.json").read_text())
     assert doc["complete"] is True and doc["generator"] == "frac frontier"
     road = doc["roads"]["C20"]
@@ -331,8 +338,8 @@ def test_frontier_command_writes_a_complete_json_and_plots(tmp_path: Path):
         assert road["at_passive_budget"][h]["feasible"] and road["at_passive_budget"][h]["gain_pp"] > 10.0
         assert road["heave_only_at_passive_budget"][h]["gain_pp"] > road["at_passive_budget"][h]["gain_pp"]
         assert (out / f"frontier_C20_{h}.png").stat().st_size > 20_000
-    assert "below passive in RMS heave acceleration" in res.stdout
-    assert "frontier 1/1" in res.stderr  # progress lines
+    assert "below passive in RMS heave acceleration" in res.out
+    assert "frontier 1/1" in res.err  # progress lines
 
 
 def test_frontier_help_reads_like_a_manual():
