@@ -57,12 +57,16 @@ def test_simulate_csv_has_one_column_per_signal_and_corner(tmp_path: Path):
         (["frf", "--f-min", "5", "--f-max", "1"], "--f-min"),
     ],
 )
-def test_bad_input_is_one_line_exit_2(tmp_path: Path, args, message):
-    proc = _run([*args, "--out", str(tmp_path / "o")] if args[0] in ("simulate", "frf") else args)
-    assert proc.returncode == 2, proc.stderr
-    assert "Traceback" not in proc.stderr
-    err = [line for line in proc.stderr.splitlines() if line.startswith("frac: error:")]
-    assert len(err) == 1 and message in err[0], proc.stderr
+def test_bad_input_is_one_line_exit_2(tmp_path: Path, args, message, capsys):
+    """In this process (``frac.cli.main``, what the entry point calls); --help below runs the real command."""
+    out = tmp_path / "o"
+    rc = main([*args, "--out", str(out)] if args[0] in ("simulate", "frf") else args)
+    stderr = capsys.readouterr().err
+    assert rc == 2, stderr
+    assert "Traceback" not in stderr
+    err = [line for line in stderr.splitlines() if line.startswith("frac: error:")]
+    assert len(err) == 1 and message in err[0], stderr
+    assert not out.exists(), "a refused command writes nothing"
 
 
 def test_broken_calibration_names_the_key(tmp_path: Path):
