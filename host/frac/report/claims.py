@@ -103,9 +103,12 @@ def _reduction_db(
 def _max_excess_db(
     data: ReportData, key: str, ref: str, excitation: str, output: str, band: tuple[float, float]
 ) -> tuple[float, float]:
-    """Largest gain of ``key`` above ``ref`` at the same frequency within the band (dB, at Hz), ``ref``'s grid."""
+    """Largest gain of ``key`` above ``ref`` at the same frequency within the band (dB, at Hz): on ``ref``'s grid
+    points inside the band plus the band's two ends (interpolated in log f), so a coarse grid with no point
+    inside the band still gives a figure."""
     a, b = _frf(data, ref, excitation), _frf(data, key, excitation)
-    f = a.frequencies_hz[(a.frequencies_hz >= band[0]) & (a.frequencies_hz <= band[1])]
+    inside = a.frequencies_hz[(a.frequencies_hz > band[0]) & (a.frequencies_hz < band[1])]
+    f = np.unique(np.concatenate(([band[0]], inside, [band[1]])))
     ga = np.interp(np.log(f), np.log(a.frequencies_hz), a.gains[output])
     gb = np.interp(np.log(f), np.log(b.frequencies_hz), b.gains[output])
     excess = 20.0 * np.log10(gb / ga)
