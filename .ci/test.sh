@@ -85,7 +85,13 @@ stage_python() {
   mkdir -p build/coverage && rm -f build/coverage/python.json build/coverage/.coverage
   FRAC_SIL_LIBRARY=$lib COVERAGE_FILE=build/coverage/.coverage "$PY" -m pytest -q -p no:cacheprovider \
     --cov=frac --cov-report=json:build/coverage/python.json --cov-report=html:build/coverage/python-html \
-    tests/python
+    --ignore=tests/python/test_wheel.py tests/python
+}
+
+# FRAC outside its checkout (issue 12): sdist -> wheel -> a fresh venv, the commands that need C. Its own
+# stage (about 3 min of mostly compiling and installing) so that it can run beside the others.
+stage_package() {
+  "$PY" -m pytest -q -p no:cacheprovider tests/python/test_wheel.py
 }
 
 # gcovr over firmware/src (C + Python tests together) and pytest-cov of host/frac, against
@@ -120,40 +126,86 @@ stage_fuzz() {
   bash tests/fuzz/run-fuzz.sh "${FRAC_FUZZ_SECONDS:-60}"
 }
 
-all_stages=(lint mypy generated static c_gcc c_clang c_sanitize python coverage mutation faults cross hil fuzz)
+all_stages=(lint mypy generated static c_gcc c_clang c_sanitize python package coverage mutation faults cross hil fuzz)
 stages=("${all_stages[@]}")
 (($# > 0)) && stages=("$@")
 for s in "${stages[@]}"; do
   declare -F "stage_$s" >/dev/null || { echo "unknown stage '$s' (known: ${all_stages[*]})"; exit 2; }
 done
 
+# Two lanes. The hil stage is one TCG virtual machine (one emulated core): by default it runs BESIDE the
+# other stages, started first, followed in the same lane by package; their results are printed when the
+# rest are done. The machine is then busy for the whole HIL run - the condition the HIL tests must survive
+# (issue 11) - and the run takes about the longer lane, not the sum. FRAC_CI_PARALLEL=0: one after the other.
+PARALLEL=${FRAC_CI_PARALLEL:-1}
+LANE2=(hil package)
+background=()
+if [[ $PARALLEL != 0 ]] && ((${#stages[@]} > 1)); then
+  foreground=()
+  for s in "${stages[@]}"; do
+    if [[ " ${LANE2[*]} " == *" $s "* ]]; then background+=("$s"); else foreground+=("$s"); fi
+  done
+  stages=("${foreground[@]}")
+fi
+
 TIMES=$LOGS/stage-times.json
-times_json="" # "name": {...}, ...
-write_times() { # total seconds
-  printf '{\n  "stages": {%s\n  },\n  "total_seconds": %s\n}\n' "${times_json%,}" "$1" >"$TIMES"
+PIECES=$LOGS/stage-times.d
+rm -rf "$PIECES" && mkdir -p "$PIECES"
+write_times() { # total seconds: the pieces of the finished stages, in the order they finished
+  local body="" f
+  for f in $(ls -tr "$PIECES" 2>/dev/null); do body+=$'\n'"$(cat "$PIECES/$f"),"; done
+  printf '{\n  "stages": {%s\n  },\n  "total_seconds": %s\n}\n' "${body%,}" "$1" >"$TIMES"
 }
 
-passed=0 failed=0 failed_names=()
-start_all=$(date +%s)
-for s in "${stages[@]}"; do
+# One stage: its log, one summary line on stdout, its time piece; exit status 0 when it passed.
+run_stage() {
+  local s=$1 t0 log ok rc summary
   t0=$(date +%s)
   log="$LOGS/$s.log"
   if "stage_$s" >"$log" 2>&1; then
-    ok=true
-    passed=$((passed + 1))
+    ok=true rc=0
     summary=$(grep -E "passed|tests passed|no duplicates|All checks passed|Success:|new$|gates held|mutation score|^guard on" "$log" | tail -n 1)
     echo "== $s: ok ($(($(date +%s) - t0)) s) ${summary}"
   else
-    ok=false
-    failed=$((failed + 1))
-    failed_names+=("$s")
+    ok=false rc=1
     echo "== $s: FAILED ($(($(date +%s) - t0)) s), last lines of $log:"
     tail -n 40 "$log" | sed 's/^/   | /'
   fi
   [[ $s == coverage ]] && grep -E " %  " "$log" | sed 's/^/   /' # the coverage figures, always shown
-  times_json+=$'\n'"    \"$s\": {\"seconds\": $(($(date +%s) - t0)), \"ok\": $ok},"
+  echo "    \"$s\": {\"seconds\": $(($(date +%s) - t0)), \"ok\": $ok}" >"$PIECES/$s"
+  return $rc
+}
+
+passed=0 failed=0 failed_names=()
+start_all=$(date +%s)
+lane_pid=""
+if ((${#background[@]} > 0)); then
+  # what the second lane builds on the host (frac-ecu, libfrac_sil.so) is built here first, so that no
+  # stage of the first lane finds it stale and builds it into the same folder at the same time
+  "$PY" -c "from frac.hil.ecu_process import find_ecu; from frac.sil.library import find_library; find_ecu(); find_library()" \
+    >"$LOGS/prebuild.log" 2>&1 || { echo "building frac-ecu / libfrac_sil.so failed:"; tail -n 20 "$LOGS/prebuild.log"; }
+  rm -f "$LOGS"/*.summary "$LOGS"/*.rc
+  (
+    for s in "${background[@]}"; do
+      run_stage "$s" >"$LOGS/$s.summary"
+      echo $? >"$LOGS/$s.rc"
+    done
+  ) &
+  lane_pid=$!
+  echo "== ${background[*]}: started beside the other stages (FRAC_CI_PARALLEL=0: one after the other)"
+fi
+for s in "${stages[@]}"; do
+  if run_stage "$s"; then passed=$((passed + 1)); else failed=$((failed + 1)); failed_names+=("$s"); fi
   write_times "$(($(date +%s) - start_all))"
 done
+if [[ -n $lane_pid ]]; then
+  wait "$lane_pid"
+  for s in "${background[@]}"; do
+    if [[ $(cat "$LOGS/$s.rc" 2>/dev/null) == 0 ]]; then passed=$((passed + 1)); else failed=$((failed + 1)); failed_names+=("$s"); fi
+    cat "$LOGS/$s.summary" 2>/dev/null || echo "== $s: FAILED (no result: its lane ended early)"
+  done
+  write_times "$(($(date +%s) - start_all))"
+fi
 echo "stage times (s): $(sed -n 's/^    "\([a-z_0-9]*\)": {"seconds": \([0-9]*\).*/\1 \2/p' "$TIMES" | paste -sd, - | sed 's/,/, /g'); written to $TIMES"
 echo "stages: ${passed} ok, ${failed} failed ${failed_names[*]:+(${failed_names[*]})} in $(($(date +%s) - start_all)) s"
 echo "stages: ${passed} passed, ${failed} failed"

@@ -182,6 +182,15 @@ static void drain(bus *b, double wait_s)
     }
 }
 
+/* Observe until `cmds` ActuatorCmds have been seen or `max_s` passed (a loaded VM answers late, not never). */
+static void drain_until_cmds(bus *b, uint32_t cmds, double max_s)
+{
+    const double end = now_s() + max_s;
+    while (b->cmds < cmds && now_s() < end) {
+        drain(b, 0.005);
+    }
+}
+
 static void send_frame(bus *b, uint32_t id, const uint8_t *data, uint8_t len)
 {
     struct canfd_frame f;
@@ -464,7 +473,8 @@ static void scenario_virtual(bus *b)
         d[7] = (uint8_t)(t >> 24);
         (void)frac_e2e_seal(FRAC_CAN_TEST_CLOCK_FRAME_ID, d, 8u);
         send_frame(b, FRAC_CAN_TEST_CLOCK_FRAME_ID, d, 8u);
-        drain(b, 0.05);
+        drain_until_cmds(b, cmds_before + 1u, 5.0); /* its command, however late the VM lets it come */
+        drain(b, 0.02);                             /* and a second one, if the ECU sent two */
         if (b->cmds != cmds_before + 1u) {
             cmds_per_tick_ok = 0u;
         }

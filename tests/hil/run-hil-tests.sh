@@ -13,7 +13,7 @@
 #    (exit 77: no vcan and no VM) passes only without FRAC_REQUIRE_VCAN=1; CI sets it.
 #
 # Environment: FRAC_REQUIRE_VCAN=1 (CI), FRAC_HIL_RESULTS (default build/hil-tests; emptied first),
-# FRAC_HIL_TIMEOUT (backstop seconds for the whole VM run, default 1500; a stuck run is ended much
+# FRAC_HIL_TIMEOUT (backstop seconds for the whole VM run, default 3600; a stuck run is ended much
 # earlier by run-vcan.sh's progress watchdog: one progress line per finished test, limits scaled by the
 # measured pace, see FRAC_VCAN_STALL_* there), and everything run-vcan.sh reads.
 # Exit: 0 passed, 1 failed, 77 skipped.
@@ -62,7 +62,7 @@ export FRAC_ECU FRAC_SIL_LIBRARY FRAC_ATTACK_VCAN
 say "frac-ecu $FRAC_ECU, SIL library $FRAC_SIL_LIBRARY, attack tool $FRAC_ATTACK_VCAN, numba cache $NUMBA_CACHE_DIR (ready in $(($(date +%s) - t0)) s)"
 
 # ---------------------------------------------------------------- 2. one VM (or host) run, one pytest session
-tests/hil/run-vcan.sh --fd --results "$RESULTS" --timeout "${FRAC_HIL_TIMEOUT:-1500}" -- \
+tests/hil/run-vcan.sh --fd --results "$RESULTS" --timeout "${FRAC_HIL_TIMEOUT:-3600}" -- \
     python -m pytest -q -p no:cacheprovider -o addopts="" -rfEs \
     --junitxml="$RESULTS/junit.xml" tests/hil/test_hil_vcan.py "$@"
 rc=$?

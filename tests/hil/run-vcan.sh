@@ -42,7 +42,7 @@
 # Progress watchdog (VM path): COMMAND may append one line per step of work to
 # $FRAC_VCAN_PROGRESS (a file in DIR; tests/hil/conftest.py writes one line per
 # finished test). The VM is stopped, with a message naming the last step, when
-#   - it has not booted after FRAC_VCAN_BOOT_TIMEOUT s (default 300),
+#   - it has not booted after FRAC_VCAN_BOOT_TIMEOUT s (default 900),
 #   - no progress line came FRAC_VCAN_FIRST_TIMEOUT s after the boot (default
 #     600: interpreter start-up, imports and collection under TCG), or
 #   - after that, no new line for max(FRAC_VCAN_STALL_MIN (default 180),
@@ -339,7 +339,7 @@ trap 'INTERRUPTED=1; log "interrupted, stopping the VM"; kill -TERM "$TPID" 2>/d
 # ---- progress watchdog (see the header): limits from the measured pace, not a fixed wall
 STALLED=""
 watchdog() {
-    local boot_limit=${FRAC_VCAN_BOOT_TIMEOUT:-300} first_limit=${FRAC_VCAN_FIRST_TIMEOUT:-600}
+    local boot_limit=${FRAC_VCAN_BOOT_TIMEOUT:-900} first_limit=${FRAC_VCAN_FIRST_TIMEOUT:-1200}
     local stall_min=${FRAC_VCAN_STALL_MIN:-180} factor=${FRAC_VCAN_STALL_FACTOR:-4}
     local t_boot="" t_last="" lines=0 n gap max_gap=0 limit now_s last_line
     while kill -0 "$TPID" 2>/dev/null; do
