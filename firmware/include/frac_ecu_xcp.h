@@ -63,7 +63,9 @@ extern "C" {
     X(seeds, "seeds given")                                                                 \
     X(seeds_refused, "seeds refused during the lockout after a wrong key")                  \
     X(tx_failed, "XCP frames the CAN port refused")                                         \
-    X(stores, "STORE_CAL_REQ requests handed to the port")
+    X(stores, "STORE_CAL_REQ requests handed to the port")                                  \
+    X(nvm_loaded, "stored calibration pages loaded at power-on")                            \
+    X(nvm_refused, "stored calibration pages refused at power-on (the reference stays)")
 
 #define FRAC_ECU_XCP_AS_FIELD(name, text) uint32_t name;
 typedef struct {
@@ -131,6 +133,57 @@ void frac_ecu_xcp_store_done(frac_ecu_xcp *ex);
  * _FAM_LAMBDA, _FAM_KD) and their length, for the port's NVM image; NULL for another region.
  */
 const uint8_t *frac_ecu_xcp_page_region(const frac_ecu_xcp *ex, uint32_t region, uint32_t *length);
+
+/*
+ * The calibration image in non-volatile memory (docs/xcp.md section 11.8): what a port writes
+ * for STORE_CAL_REQ and offers back at power-on. Little endian:
+ *
+ *   0  magic "FRCL" | 4 format version (u16) | 6 reserved 0 (u16) | 8 frac_params.version (u32)
+ *  12  payload length (u32) | 16 payload: the working page's CAL, FAM_LAMBDA, FAM_KD regions
+ *  16 + payload: CRC-32 (frac_guard_crc32, IEEE) of every byte before it
+ */
+#define FRAC_ECU_XCP_NVM_MAGIC_WORD 0x4C435246u /* "FRCL" */
+#define FRAC_ECU_XCP_NVM_FORMAT_VERSION 1u
+#define FRAC_ECU_XCP_NVM_HEADER_BYTES 16u
+#define FRAC_ECU_XCP_NVM_PAYLOAD_BYTES \
+    ((uint32_t)(FRAC_XCP_MAP_CAL_END - FRAC_XCP_MAP_CAL_FIRST) + 2u * 4u * (uint32_t)FRAC_FAM_POINTS)
+/** Size of a calibration image (2232 B with the current map). */
+#define FRAC_ECU_XCP_NVM_BYTES (FRAC_ECU_XCP_NVM_HEADER_BYTES + FRAC_ECU_XCP_NVM_PAYLOAD_BYTES + 4u)
+
+/** Verdict on a stored image; only OK changes the working page. */
+#define FRAC_ECU_XCP_NVM_RESULTS(X)                                                               \
+    X(OK, "loaded")                                                                              \
+    X(SIZE, "wrong size (not an image of this ECU's calibration map)")                           \
+    X(MAGIC, "no calibration image (magic)")                                                     \
+    X(FORMAT, "unknown image format version")                                                    \
+    X(PARAMS_VERSION, "made for another parameter version")                                      \
+    X(CRC, "CRC-32 mismatch (corrupted)")                                                        \
+    X(READ_ONLY, "a read-only characteristic differs from this build's reference (other calibration)") \
+    X(LIMITS, "an element outside its A2L limits")                                               \
+    X(PARAMS, "the parameter set fails frac_params_check")                                       \
+    X(NOT_READY, "the binding is not initialised")
+
+#define FRAC_ECU_XCP_NVM_AS_ENUM(name, text) FRAC_ECU_XCP_NVM_##name,
+typedef enum { FRAC_ECU_XCP_NVM_RESULTS(FRAC_ECU_XCP_NVM_AS_ENUM) FRAC_ECU_XCP_NVM_RESULT_COUNT } frac_ecu_xcp_nvm_result;
+#undef FRAC_ECU_XCP_NVM_AS_ENUM
+
+/**
+ * frac_ecu_xcp_nvm_image — the working page as a calibration image in out[0..FRAC_ECU_XCP_NVM_BYTES);
+ * returns its length, 0 if max_len is too small or ex is not ready.
+ */
+uint32_t frac_ecu_xcp_nvm_image(const frac_ecu_xcp *ex, uint8_t *out, uint32_t max_len);
+
+/**
+ * frac_ecu_xcp_nvm_load — power-on: make a stored image the working page, if and only if it is valid:
+ * size, magic, format, params version, CRC-32, every byte outside the writable characteristics equal
+ * to the reference (the same calibration build), every writable element inside its A2L limits and on
+ * its quantum, frac_params_check. Anything else leaves the working page = reference and returns the
+ * first failed check. Counted (nvm_loaded / nvm_refused). Call it before the first control step.
+ */
+frac_ecu_xcp_nvm_result frac_ecu_xcp_nvm_load(frac_ecu_xcp *ex, const uint8_t *image, uint32_t len);
+
+/** frac_ecu_xcp_nvm_describe — one line for a verdict ("CRC-32 mismatch (corrupted)"). */
+const char *frac_ecu_xcp_nvm_describe(frac_ecu_xcp_nvm_result r);
 
 /** frac_ecu_xcp_counters_get — the binding's counters. */
 const frac_ecu_xcp_counters *frac_ecu_xcp_counters_get(const frac_ecu_xcp *ex);

@@ -15,6 +15,7 @@
 #include <string.h>
 
 #include "frac_can.h"
+#include "frac_guard.h"
 
 /* XCP memory is read as it lies: the map's byte order is the target's, declared little endian in
  * the A2L (BYTE_ORDER MSB_LAST). Every FRAC target (x86-64 host, Cortex-M4, Cortex-M0+) is. */
@@ -44,6 +45,11 @@ static void put_u32le(uint8_t *p, uint32_t v)
     p[1] = (uint8_t)(v >> 8);
     p[2] = (uint8_t)(v >> 16);
     p[3] = (uint8_t)(v >> 24);
+}
+
+static uint32_t get_u32le(const uint8_t *p)
+{
+    return (uint32_t)p[0] | ((uint32_t)p[1] << 8) | ((uint32_t)p[2] << 16) | ((uint32_t)p[3] << 24);
 }
 
 /* ------------------------------------------------------------------------ */
@@ -88,8 +94,8 @@ static bool element_ok(const frac_ecu_xcp *ex, const frac_xcp_char *c, int64_t v
     return (c->flags & FRAC_XCP_CHAR_GE_RHO_HAT_0) == 0u || v >= (int64_t)ex->cal.rho_hat_initial;
 }
 
-/* The whole working page is a parameter set the ECU may run on. */
-static bool working_page_ok(const frac_ecu_xcp *ex)
+/* Every writable element of the working page is inside its limits and on its quantum. */
+static bool working_page_in_limits(const frac_ecu_xcp *ex)
 {
     uint32_t i;
     for (i = 0u; i < FRAC_XCP_CHAR_COUNT; ++i) {
@@ -105,7 +111,13 @@ static bool working_page_ok(const frac_ecu_xcp *ex)
             }
         }
     }
-    return frac_params_check(&ex->cal) == FRAC_STATUS_OK;
+    return true;
+}
+
+/* The whole working page is a parameter set the ECU may run on. */
+static bool working_page_ok(const frac_ecu_xcp *ex)
+{
+    return working_page_in_limits(ex) && frac_params_check(&ex->cal) == FRAC_STATUS_OK;
 }
 
 static frac_xcp_hook_result validate_and_commit(void *ctx, uint32_t region, uint32_t offset, const uint8_t *data,
@@ -169,17 +181,23 @@ static frac_xcp_hook_result validate_and_commit(void *ctx, uint32_t region, uint
     return FRAC_XCP_HOOK_OK;
 }
 
+/* Working page = reference page (every calibration region). */
+static void working_from_reference(frac_ecu_xcp *ex)
+{
+    uint32_t r;
+    for (r = 0u; r < FRAC_XCP_REGION_MEAS; ++r) {
+        memcpy(working_bytes(ex, r), ex->regions[r].reference, ex->regions[r].length);
+    }
+}
+
 static frac_xcp_hook_result copy_cal_page(void *ctx, uint8_t src_page, uint8_t dst_page)
 {
     frac_ecu_xcp *ex = (frac_ecu_xcp *)ctx;
-    uint32_t r;
     if (dst_page != FRAC_XCP_PAGE_WORKING) {
         return FRAC_XCP_HOOK_PROTECTED;
     }
     if (src_page == FRAC_XCP_PAGE_REFERENCE) {
-        for (r = 0u; r < FRAC_XCP_REGION_MEAS; ++r) {
-            memcpy(working_bytes(ex, r), ex->regions[r].reference, ex->regions[r].length);
-        }
+        working_from_reference(ex);
     }
     return FRAC_XCP_HOOK_OK; /* working -> working: nothing to do */
 }
@@ -453,4 +471,101 @@ const uint8_t *frac_ecu_xcp_page_region(const frac_ecu_xcp *ex, uint32_t region,
 const frac_ecu_xcp_counters *frac_ecu_xcp_counters_get(const frac_ecu_xcp *ex)
 {
     return &ex->counters;
+}
+
+/* ------------------------------------------------------------------------ */
+/* The calibration image in non-volatile memory                              */
+/* ------------------------------------------------------------------------ */
+
+/* Byte `offset` of region `region` belongs to a writable characteristic. */
+static bool byte_writable(uint32_t region, uint32_t offset)
+{
+    uint32_t i;
+    for (i = 0u; i < FRAC_XCP_CHAR_COUNT; ++i) {
+        const frac_xcp_char *c = &frac_xcp_chars[i];
+        if (c->region == region && offset >= c->offset && offset < (uint32_t)c->offset + (uint32_t)c->count * c->size) {
+            return (c->flags & FRAC_XCP_CHAR_WRITABLE) != 0u;
+        }
+    }
+    return false; /* padding between characteristics */
+}
+
+uint32_t frac_ecu_xcp_nvm_image(const frac_ecu_xcp *ex, uint8_t *out, uint32_t max_len)
+{
+    uint32_t r;
+    uint32_t at = FRAC_ECU_XCP_NVM_HEADER_BYTES;
+    if (ex == NULL || !ex->ready || out == NULL || max_len < FRAC_ECU_XCP_NVM_BYTES) {
+        return 0u;
+    }
+    put_u32le(&out[0], FRAC_ECU_XCP_NVM_MAGIC_WORD);
+    put_u32le(&out[4], FRAC_ECU_XCP_NVM_FORMAT_VERSION); /* format (u16) + reserved 0 (u16) */
+    put_u32le(&out[8], ex->reference->version);
+    put_u32le(&out[12], FRAC_ECU_XCP_NVM_PAYLOAD_BYTES);
+    for (r = 0u; r < FRAC_XCP_REGION_MEAS; ++r) {
+        memcpy(&out[at], ex->regions[r].data, ex->regions[r].length);
+        at += ex->regions[r].length;
+    }
+    put_u32le(&out[at], frac_guard_crc32(out, at));
+    return at + 4u;
+}
+
+frac_ecu_xcp_nvm_result frac_ecu_xcp_nvm_load(frac_ecu_xcp *ex, const uint8_t *image, uint32_t len)
+{
+    frac_ecu_xcp_nvm_result verdict = FRAC_ECU_XCP_NVM_OK;
+    const uint32_t payload_end = FRAC_ECU_XCP_NVM_HEADER_BYTES + FRAC_ECU_XCP_NVM_PAYLOAD_BYTES;
+    uint32_t r;
+    uint32_t at = FRAC_ECU_XCP_NVM_HEADER_BYTES;
+    if (ex == NULL || !ex->ready) {
+        return FRAC_ECU_XCP_NVM_NOT_READY;
+    }
+    if (image == NULL || len != FRAC_ECU_XCP_NVM_BYTES) {
+        verdict = FRAC_ECU_XCP_NVM_SIZE;
+    } else if (get_u32le(&image[0]) != FRAC_ECU_XCP_NVM_MAGIC_WORD) {
+        verdict = FRAC_ECU_XCP_NVM_MAGIC;
+    } else if (get_u32le(&image[4]) != FRAC_ECU_XCP_NVM_FORMAT_VERSION) {
+        verdict = FRAC_ECU_XCP_NVM_FORMAT;
+    } else if (get_u32le(&image[8]) != ex->reference->version) {
+        verdict = FRAC_ECU_XCP_NVM_PARAMS_VERSION;
+    } else if (get_u32le(&image[12]) != FRAC_ECU_XCP_NVM_PAYLOAD_BYTES) {
+        verdict = FRAC_ECU_XCP_NVM_SIZE;
+    } else if (get_u32le(&image[payload_end]) != frac_guard_crc32(image, payload_end)) {
+        verdict = FRAC_ECU_XCP_NVM_CRC;
+    } else {
+        /* read-only bytes (derived constants, padding) = this build's reference: same calibration */
+        for (r = 0u; r < FRAC_XCP_REGION_MEAS && verdict == FRAC_ECU_XCP_NVM_OK; ++r) {
+            uint32_t i;
+            for (i = 0u; i < ex->regions[r].length; ++i) {
+                if (image[at + i] != ex->regions[r].reference[i] && !byte_writable(r, i)) {
+                    verdict = FRAC_ECU_XCP_NVM_READ_ONLY;
+                    break;
+                }
+            }
+            at += ex->regions[r].length;
+        }
+    }
+    if (verdict == FRAC_ECU_XCP_NVM_OK) {
+        at = FRAC_ECU_XCP_NVM_HEADER_BYTES;
+        for (r = 0u; r < FRAC_XCP_REGION_MEAS; ++r) {
+            memcpy(working_bytes(ex, r), &image[at], ex->regions[r].length);
+            at += ex->regions[r].length;
+        }
+        if (!working_page_in_limits(ex)) {
+            verdict = FRAC_ECU_XCP_NVM_LIMITS;
+        } else if (frac_params_check(&ex->cal) != FRAC_STATUS_OK) {
+            verdict = FRAC_ECU_XCP_NVM_PARAMS;
+        }
+        if (verdict != FRAC_ECU_XCP_NVM_OK) {
+            working_from_reference(ex); /* nothing of a refused image stays */
+        }
+    }
+    count((verdict == FRAC_ECU_XCP_NVM_OK) ? &ex->counters.nvm_loaded : &ex->counters.nvm_refused);
+    return verdict;
+}
+
+const char *frac_ecu_xcp_nvm_describe(frac_ecu_xcp_nvm_result r)
+{
+#define FRAC_ECU_XCP_NVM_AS_TEXT(name, text) text,
+    static const char *const k_text[] = { FRAC_ECU_XCP_NVM_RESULTS(FRAC_ECU_XCP_NVM_AS_TEXT) };
+#undef FRAC_ECU_XCP_NVM_AS_TEXT
+    return ((uint32_t)r < (uint32_t)FRAC_ECU_XCP_NVM_RESULT_COUNT) ? k_text[r] : "unknown verdict";
 }

@@ -134,6 +134,12 @@ if(FRAC_HOST_TESTS)
     frac_add_cmocka_test(test_xcp_fuzz SOURCES test_xcp_fuzz.c)
     # the ECU's XCP binding (frac_ecu_xcp.c) on the real application: write timing, seed & key, fuzzed packets
     frac_add_cmocka_test(test_ecu_xcp SOURCES test_ecu_xcp.c)
+    if(UNIX)
+        # the stored calibration page: the binding's image checks and frac-ecu's file store (POSIX, no SocketCAN)
+        frac_add_cmocka_test(test_ecu_xcp_nvm SOURCES test_ecu_xcp_nvm.c
+            ${PROJECT_SOURCE_DIR}/firmware/ports/linux/frac_cal_store.c)
+        target_include_directories(test_ecu_xcp_nvm PRIVATE ${PROJECT_SOURCE_DIR}/firmware/ports/linux)
+    endif()
     # the libFuzzer target (tests/fuzz/fuzz_xcp.c) compiled with the project's warnings, so it cannot rot
     add_library(fuzz_xcp_compiles OBJECT ${PROJECT_SOURCE_DIR}/tests/fuzz/fuzz_xcp.c)
     target_include_directories(fuzz_xcp_compiles PRIVATE ${PROJECT_SOURCE_DIR}/tests/c ${FRAC_CORE_INCLUDE_DIRS})
