@@ -64,6 +64,7 @@ extern "C" {
     X(seeds_refused, "seeds refused during the lockout after a wrong key")                  \
     X(tx_failed, "XCP frames the CAN port refused")                                         \
     X(stores, "STORE_CAL_REQ requests handed to the port")                                  \
+    X(stores_refused, "STORE_CAL_REQ refused: the port has no non-volatile memory")        \
     X(nvm_loaded, "stored calibration pages loaded at power-on")                            \
     X(nvm_refused, "stored calibration pages refused at power-on (the reference stays)")
 
@@ -94,6 +95,7 @@ typedef struct {
     uint32_t lockout_start_us;
     bool lockout;
     bool store_pending;
+    bool no_store;                         /**< the port has no NVM: STORE_CAL_REQ is refused */
     bool ready;
     frac_ecu_xcp_counters counters;
 } frac_ecu_xcp;
@@ -124,6 +126,12 @@ void frac_ecu_xcp_step_done(frac_ecu_xcp *ex, uint32_t timestamp_us);
 
 /** frac_ecu_xcp_store_pending — SET_REQUEST STORE_CAL_REQ was received and not yet done. */
 bool frac_ecu_xcp_store_pending(const frac_ecu_xcp *ex);
+
+/**
+ * frac_ecu_xcp_disable_store — the port has no non-volatile memory: STORE_CAL_REQ is answered
+ * ERR_OUT_OF_RANGE (counted stores_refused) instead of being accepted and never persisted.
+ */
+void frac_ecu_xcp_disable_store(frac_ecu_xcp *ex);
 
 /** frac_ecu_xcp_store_done — the port wrote the working page (frac_ecu_xcp_page_bytes) to NVM. */
 void frac_ecu_xcp_store_done(frac_ecu_xcp *ex);

@@ -220,6 +220,10 @@ static frac_xcp_hook_result set_ecu_page(void *ctx, uint8_t page)
 static frac_xcp_hook_result store_cal(void *ctx)
 {
     frac_ecu_xcp *ex = (frac_ecu_xcp *)ctx;
+    if (ex->no_store) {
+        count(&ex->counters.stores_refused);
+        return FRAC_XCP_HOOK_REJECTED;
+    }
     if (ex->store_pending) {
         return FRAC_XCP_HOOK_BUSY;
     }
@@ -449,6 +453,13 @@ void frac_ecu_xcp_step_done(frac_ecu_xcp *ex, uint32_t timestamp_us)
 bool frac_ecu_xcp_store_pending(const frac_ecu_xcp *ex)
 {
     return ex != NULL && ex->store_pending;
+}
+
+void frac_ecu_xcp_disable_store(frac_ecu_xcp *ex)
+{
+    if (ex != NULL) {
+        ex->no_store = true;
+    }
 }
 
 void frac_ecu_xcp_store_done(frac_ecu_xcp *ex)

@@ -16,6 +16,14 @@
  * frame (dbc/frac.dbc, ID 0x7F0) runs frac_app_tick at its TimeUs; every other frame is stamped
  * with the TimeUs of the last one (0 at start). Anyone who can send TestClock then sets the step
  * rate: never on a vehicle bus.
+ *
+ * XCP on CAN FD (docs/xcp.md section 11.7), on unless --no-xcp: requests on XcpRequest go to the
+ * binding (frac_ecu_xcp_on_frame) before the application sees any frame, and after every control
+ * step that ran the binding samples its measurements and DAQ lists (frac_ecu_xcp_step_done); its
+ * responses and DTOs leave on the same socket. Calibration and DAQ are locked behind the seed & key
+ * of --xcp-key-file / FRAC_XCP_KEY; without a key only reading works. --cal-store FILE is the
+ * emulated NVM of the calibration page (frac_cal_store.c): written on STORE_CAL_REQ, loaded at
+ * power-on only if valid.
  */
 #define _POSIX_C_SOURCE 200809L
 
@@ -26,12 +34,15 @@
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include <sys/random.h>
 #include <time.h>
 
 #include "frac_app.h"
+#include "frac_cal_store.h"
 #include "frac_calibration.h"
 #include "frac_can.h"
 #include "frac_e2e.h"
+#include "frac_ecu_xcp.h"
 #include "frac_secoc.h"
 #include "frac_socketcan.h"
 
@@ -41,6 +52,7 @@
 #define REOPEN_MAX_MS 1000LL
 #define EXIT_USAGE 2
 #define MAX_DRAIN 256 /* frames per wake-up: the control loop keeps running under a flood */
+#define XCP_KEY_ENV "FRAC_XCP_KEY" /* the same variable as `frac xcp` reads (host/frac/xcp/client.py) */
 
 static volatile sig_atomic_t g_signal; /* the one piece of global state: set by the handler */
 
@@ -57,6 +69,9 @@ typedef struct {
     int rcvbuf;
     double time_scale; /* TEST ONLY: the ECU's clock runs at this rate of wall time (1: production) */
     int scaled;        /* --test-time-scale given */
+    int no_xcp;
+    const char *xcp_key_file;
+    const char *cal_store;
 } options;
 
 /* The port's run-time state: the socket, its reopen schedule, the deadline, the virtual clock. */
@@ -75,12 +90,18 @@ typedef struct {
     uint64_t test_clock_bad;
     uint64_t freshness_writes;
     uint64_t freshness_write_failures;
+    frac_ecu_xcp *xcp;       /* NULL with --no-xcp */
+    const char *cal_store;   /* --cal-store FILE, or NULL */
+    uint64_t cal_store_loaded;   /* 1: the stored page was loaded at power-on */
+    uint64_t cal_store_refused;  /* 1: a stored page was there and refused (or unreadable) */
+    uint64_t cal_store_writes;
+    uint64_t cal_store_write_failures;
 } ecu_port;
 
 static void usage(FILE *out)
 {
     fputs("usage: frac-ecu --channel IFACE [--test-virtual-clock | --test-time-scale S] [--freshness-store FILE]\n"
-          "                [--rcvbuf BYTES] [--quiet]\n"
+          "                [--no-xcp | --xcp-key-file FILE] [--cal-store FILE] [--rcvbuf BYTES] [--quiet]\n"
           "\n"
           "The FRAC active-suspension ECU on a SocketCAN CAN FD interface (dbc/frac.dbc).\n",
           out);
@@ -104,6 +125,17 @@ static void usage(FILE *out)
           "  --freshness-store FILE   keep the TesterCmd freshness reservation in FILE (written ahead, fsync'd,\n"
           "                           renamed), so that no command accepted before a restart is accepted again;\n"
           "                           default: none (a bench; docs/security.md)\n"
+          "  --xcp-key-file FILE      XCP calibration key (32 hex digits, the file `frac xcp --key-file` reads;\n"
+          "                           default: the environment variable FRAC_XCP_KEY). XCP on CAN FD is on\n"
+          "                           (XcpRequest 0x6F0 / XcpResponse 0x6F1, docs/xcp.md): with the key a tool\n"
+          "                           unlocks calibration and DAQ by seed & key; without one it can only read\n"
+          "                           (CONNECT, UPLOAD, SHORT_UPLOAD), nobody can unlock\n"
+          "  --no-xcp                 no XCP slave: XcpRequest frames are not even received\n"
+          "  --cal-store FILE         emulated NVM of the calibration page: STORE_CAL_REQ writes the working page\n"
+          "                           to FILE (temporary file, fsync'd, renamed); at start a stored page is used\n"
+          "                           only if valid (format, parameter version, CRC-32, every value within its\n"
+          "                           A2L limits), else the built-in reference, said on stderr and counted\n"
+          "                           (port.cal_store_refused). Default: none (STORE_CAL_REQ is refused)\n"
           "  --rcvbuf BYTES           socket receive buffer (SO_RCVBUF; default: the kernel's); small values\n"
           "                           make queue drops (counted: port.rx_queue_dropped) easy to provoke in tests\n"
           "  --timer                  accepted for compatibility: the ECU's own tick is the default\n"
@@ -114,7 +146,7 @@ static void usage(FILE *out)
           "benches and HIL tests; EcuStatus.DevelopmentKey says so on the bus.\n"
           "SIGINT/SIGTERM: stop, print every counter, exit 0. Exit 2: usage error, or the interface\n"
           "does not exist / is not CAN FD / the kernel has no SocketCAN, or the freshness store is\n"
-          "unreadable. A lost interface (down, deleted) is reopened with backoff (10 ms .. 1 s).\n",
+          "unreadable, or the XCP key is not 32 hex digits. A lost interface (down, deleted) is reopened with backoff (10 ms .. 1 s).\n",
           out);
 }
 
@@ -143,6 +175,12 @@ static int parse_args(int argc, char **argv, options *o)
             o->channel = argv[i] + 10;
         } else if (strcmp(argv[i], "--freshness-store") == 0 && i + 1 < argc) {
             o->freshness_store = argv[++i];
+        } else if (strcmp(argv[i], "--xcp-key-file") == 0 && i + 1 < argc) {
+            o->xcp_key_file = argv[++i];
+        } else if (strcmp(argv[i], "--cal-store") == 0 && i + 1 < argc) {
+            o->cal_store = argv[++i];
+        } else if (strcmp(argv[i], "--no-xcp") == 0) {
+            o->no_xcp = 1;
         } else if (strcmp(argv[i], "--rcvbuf") == 0 && i + 1 < argc) {
             if (parse_int(argv[++i], &o->rcvbuf) != 0) {
                 fprintf(stderr, "frac-ecu: --rcvbuf wants a positive number of bytes, not '%s'\n", argv[i]);
@@ -178,6 +216,10 @@ static int parse_args(int argc, char **argv, options *o)
     }
     if (o->virtual_clock && o->scaled) {
         fputs("frac-ecu: --test-virtual-clock and --test-time-scale exclude each other\n", stderr);
+        return -1;
+    }
+    if (o->no_xcp && (o->xcp_key_file != NULL || o->cal_store != NULL)) {
+        fputs("frac-ecu: --no-xcp excludes --xcp-key-file and --cal-store\n", stderr);
         return -1;
     }
     if (strlen(o->channel) >= 16u) {
@@ -254,9 +296,126 @@ static int freshness_persist(void *ctx, uint64_t reserved)
     return 0;
 }
 
+/* ---- XCP: the calibration key, the power-on nonce, the stored page -------------------------- */
+
+static int hex_digit(int c)
+{
+    if (c >= '0' && c <= '9') {
+        return c - '0';
+    }
+    if (c >= 'a' && c <= 'f') {
+        return c - 'a' + 10;
+    }
+    if (c >= 'A' && c <= 'F') {
+        return c - 'A' + 10;
+    }
+    return -1;
+}
+
+/* 32 hex digits, whitespace anywhere and one leading 0x allowed (as `frac xcp`'s parse_key): 0 or -1. */
+static int parse_xcp_key(const char *text, uint8_t key[FRAC_ECU_XCP_KEY_BYTES])
+{
+    char digits[2u * FRAC_ECU_XCP_KEY_BYTES + 3u];
+    size_t n = 0u;
+    size_t i;
+    const char *d = digits;
+    for (; *text != '\0'; ++text) {
+        if (*text == ' ' || *text == '\t' || *text == '\n' || *text == '\r') {
+            continue;
+        }
+        if (n + 1u >= sizeof digits) {
+            return -1;
+        }
+        digits[n++] = *text;
+    }
+    digits[n] = '\0';
+    if (n >= 2u && digits[0] == '0' && (digits[1] == 'x' || digits[1] == 'X')) {
+        d += 2;
+        n -= 2u;
+    }
+    if (n != 2u * FRAC_ECU_XCP_KEY_BYTES) {
+        return -1;
+    }
+    for (i = 0u; i < FRAC_ECU_XCP_KEY_BYTES; ++i) {
+        const int hi = hex_digit(d[2u * i]);
+        const int lo = hex_digit(d[2u * i + 1u]);
+        if (hi < 0 || lo < 0) {
+            return -1;
+        }
+        key[i] = (uint8_t)(hi * 16 + lo);
+    }
+    return 0;
+}
+
+/* The calibration key: --xcp-key-file, else FRAC_XCP_KEY; 1 = have one, 0 = none, -1 = unusable (said). */
+static int load_xcp_key(const options *o, uint8_t key[FRAC_ECU_XCP_KEY_BYTES])
+{
+    char text[256];
+    const char *env = getenv(XCP_KEY_ENV);
+    if (o->xcp_key_file != NULL) {
+        FILE *f = fopen(o->xcp_key_file, "r");
+        size_t n;
+        if (f == NULL) {
+            fprintf(stderr, "frac-ecu: %s: cannot read the XCP key file (%s)\n", o->xcp_key_file, strerror(errno));
+            return -1;
+        }
+        n = fread(text, 1u, sizeof text - 1u, f);
+        (void)fclose(f);
+        text[n] = '\0';
+        if (parse_xcp_key(text, key) != 0) {
+            fprintf(stderr, "frac-ecu: %s: the XCP key must be 32 hex digits (16 bytes)\n", o->xcp_key_file);
+            return -1;
+        }
+        return 1;
+    }
+    if (env != NULL && env[0] != '\0') {
+        if (parse_xcp_key(env, key) != 0) {
+            fprintf(stderr, "frac-ecu: %s: the XCP key must be 32 hex digits (16 bytes)\n", XCP_KEY_ENV);
+            return -1;
+        }
+        return 1;
+    }
+    return 0;
+}
+
+/* n bytes of the kernel's entropy (the seeds' boot nonce; the unknowable key without a key): 0 or -1. */
+static int entropy(uint8_t *out, size_t n)
+{
+    size_t got = 0u;
+    while (got < n) {
+        const ssize_t r = getrandom(out + got, n - got, 0);
+        if (r < 0) {
+            if (errno == EINTR) {
+                continue;
+            }
+            return -1;
+        }
+        got += (size_t)r;
+    }
+    return 0;
+}
+
+/* STORE_CAL_REQ pending: write the working page to --cal-store, then tell the slave it is done. */
+static void service_cal_store(ecu_port *port)
+{
+    if (port->xcp == NULL || !frac_ecu_xcp_store_pending(port->xcp)) {
+        return;
+    }
+    if (frac_cal_store_write(port->cal_store, port->xcp) == 0) {
+        ++port->cal_store_writes;
+    } else {
+        ++port->cal_store_write_failures;
+        fprintf(stderr, "frac-ecu: %s: STORE_CAL_REQ: cannot write the calibration page (%s); the old one stays\n",
+                port->cal_store, strerror(errno));
+    }
+    frac_ecu_xcp_store_done(port->xcp); /* XCP has no failure answer to a store: counted and said above */
+}
+
 /* Every counter, one "frac-ecu: app.NAME=VALUE" / "port.NAME=VALUE" line each (the harness parses them). */
 static void print_counters(const frac_app *app, const ecu_port *port)
 {
+#define PRINT_XCP_COUNTER(name, meaning) printf("frac-ecu: xcp.xcp_%s=%" PRIu32 "\n", #name, x->name);
+#define PRINT_BINDING_COUNTER(name, meaning) printf("frac-ecu: xcp.%s=%" PRIu32 "\n", #name, b->name);
     const frac_app_counters *c = frac_app_get_counters(app);
     const frac_sc_counters *p = &port->sc.counters;
 #define PRINT_APP_COUNTER(name, rejection, meaning) printf("frac-ecu: app.%s=%" PRIu32 "\n", #name, c->name);
@@ -270,6 +429,18 @@ static void print_counters(const frac_app *app, const ecu_port *port)
     printf("frac-ecu: port.test_clock_bad=%" PRIu64 "\n", port->test_clock_bad);
     printf("frac-ecu: port.freshness_writes=%" PRIu64 "\n", port->freshness_writes);
     printf("frac-ecu: port.freshness_write_failures=%" PRIu64 "\n", port->freshness_write_failures);
+    printf("frac-ecu: port.cal_store_loaded=%" PRIu64 "\n", port->cal_store_loaded);
+    printf("frac-ecu: port.cal_store_refused=%" PRIu64 "\n", port->cal_store_refused);
+    printf("frac-ecu: port.cal_store_writes=%" PRIu64 "\n", port->cal_store_writes);
+    printf("frac-ecu: port.cal_store_write_failures=%" PRIu64 "\n", port->cal_store_write_failures);
+    if (port->xcp != NULL) { /* the same names as the in-process ECU's InProcessXcp.counters() */
+        const frac_xcp_counters *x = frac_xcp_get_counters(&port->xcp->xcp);
+        const frac_ecu_xcp_counters *b = frac_ecu_xcp_counters_get(port->xcp);
+        FRAC_XCP_COUNTERS(PRINT_XCP_COUNTER)
+        FRAC_ECU_XCP_COUNTERS(PRINT_BINDING_COUNTER)
+    }
+#undef PRINT_XCP_COUNTER
+#undef PRINT_BINDING_COUNTER
 #undef PRINT_APP_COUNTER
 #undef PRINT_PORT_COUNTER
     fflush(stdout);
@@ -291,7 +462,9 @@ static int handle_test_clock(frac_app *app, ecu_port *port, const frac_can_frame
     }
     ++port->test_clock_frames;
     port->virtual_now_us = m.time_us;
-    (void)frac_app_tick(app, m.time_us);
+    if (frac_app_tick(app, m.time_us) && port->xcp != NULL) {
+        frac_ecu_xcp_step_done(port->xcp, m.time_us); /* the step's measurements and DAQ event */
+    }
     return 1;
 }
 
@@ -309,12 +482,14 @@ static void drain(frac_app *app, ecu_port *port, int virtual_clock)
         if (r != FRAC_SC_OK) {
             return;
         }
-        if (virtual_clock) {
-            if (!handle_test_clock(app, port, &f)) {
-                frac_app_on_frame(app, &f, port->virtual_now_us);
+        {
+            const uint32_t now_us = virtual_clock ? port->virtual_now_us : app_us(port, rx_us);
+            if (port->xcp != NULL && frac_ecu_xcp_on_frame(port->xcp, &f, now_us)) {
+                continue; /* XCP's, answered on the socket; never the application's rx table */
             }
-        } else {
-            frac_app_on_frame(app, &f, app_us(port, rx_us));
+            if (!virtual_clock || !handle_test_clock(app, port, &f)) {
+                frac_app_on_frame(app, &f, now_us);
+            }
         }
     }
 }
@@ -343,6 +518,9 @@ static int open_interface(ecu_port *port, const options *opt)
     }
     if (opt->virtual_clock && n < FRAC_SC_MAX_FILTERS) {
         ids[n++] = FRAC_CAN_TEST_CLOCK_FRAME_ID;
+    }
+    if (!opt->no_xcp && n < FRAC_SC_MAX_FILTERS) {
+        ids[n++] = FRAC_CAN_XCP_REQUEST_FRAME_ID;
     }
     frac_sc_init(&port->sc, opt->channel, ids, n);
     port->sc.rcvbuf = opt->rcvbuf;
@@ -435,7 +613,12 @@ static void production_iteration(frac_app *app, ecu_port *port)
     if (now < port->deadline) {
         return; /* woke for frames (or a signal): not yet time for the step */
     }
-    (void)frac_app_tick(app, app_us(port, now / 1000));
+    {
+        const uint32_t now_us = app_us(port, now / 1000);
+        if (frac_app_tick(app, now_us) && port->xcp != NULL) {
+            frac_ecu_xcp_step_done(port->xcp, now_us); /* after the step, never inside it */
+        }
+    }
     port->deadline += port->period_ns;
     if (now > port->deadline) {
         ++port->deadline_misses;
@@ -453,7 +636,12 @@ int main(int argc, char **argv)
 {
     static frac_app app;   /* static storage: not on the stack */
     static ecu_port port;
+    static frac_ecu_xcp xcp;
     options opt;
+    uint8_t xcp_key[FRAC_ECU_XCP_KEY_BYTES];
+    uint8_t xcp_nonce[FRAC_ECU_XCP_SEED_BYTES];
+    int have_key = 0;
+    char store_msg[4200];
     frac_port app_port;
     frac_app_security security;
     freshness_file store_file;
@@ -462,6 +650,17 @@ int main(int argc, char **argv)
 
     if (parse_args(argc, argv, &opt) != 0) {
         return EXIT_USAGE;
+    }
+    if (!opt.no_xcp) {
+        have_key = load_xcp_key(&opt, xcp_key);
+        if (have_key < 0) {
+            return EXIT_USAGE;
+        }
+        /* without a key: a random one nobody knows, so nothing can be unlocked (reading still works) */
+        if ((have_key == 0 && entropy(xcp_key, sizeof xcp_key) != 0) || entropy(xcp_nonce, sizeof xcp_nonce) != 0) {
+            fprintf(stderr, "frac-ecu: no entropy for the XCP seeds (getrandom: %s)\n", strerror(errno));
+            return 1;
+        }
     }
     setvbuf(stdout, NULL, _IOLBF, 0);
     install_signal_handlers();
@@ -489,6 +688,25 @@ int main(int argc, char **argv)
         fputs("frac-ecu: the control law refused the default calibration\n", stderr);
         return 1;
     }
+    if (!opt.no_xcp) {
+        if (!frac_ecu_xcp_init(&xcp, &app, &frac_default_params, &app_port, xcp_key, xcp_nonce)) {
+            fputs("frac-ecu: the XCP binding refused to start\n", stderr);
+            return 1;
+        }
+        memset(xcp_key, 0, sizeof xcp_key); /* expanded inside the binding; no second copy */
+        port.xcp = &xcp;
+        port.cal_store = opt.cal_store;
+        if (opt.cal_store == NULL) {
+            frac_ecu_xcp_disable_store(&xcp); /* no NVM: STORE_CAL_REQ is refused, not silently forgotten */
+        } else {
+            const frac_cal_store_result r = frac_cal_store_load(opt.cal_store, &xcp, store_msg, sizeof store_msg);
+            port.cal_store_loaded = (r == FRAC_CAL_STORE_LOADED) ? 1u : 0u;
+            port.cal_store_refused = (r == FRAC_CAL_STORE_REFUSED || r == FRAC_CAL_STORE_UNREADABLE) ? 1u : 0u;
+            if (port.cal_store_refused != 0u || !opt.quiet) {
+                fprintf(stderr, "frac-ecu: %s\n", store_msg);
+            }
+        }
+    }
     if (!opt.quiet) {
         char timing[64];
         if (opt.virtual_clock) {
@@ -498,11 +716,19 @@ int main(int argc, char **argv)
         } else {
             (void)snprintf(timing, sizeof timing, "timer (own 1 ms tick)");
         }
-        fprintf(stderr, "frac-ecu: %s, %s mode, law FRAC_FUZZY; rx 0x%03X..0x%03X, 0x%03X; DEVELOPMENT key; "
+        char xcp_text[96];
+        if (opt.no_xcp) {
+            (void)snprintf(xcp_text, sizeof xcp_text, "XCP off");
+        } else {
+            (void)snprintf(xcp_text, sizeof xcp_text, "XCP 0x%03X/0x%03X %s",
+                           (unsigned)FRAC_CAN_XCP_REQUEST_FRAME_ID, (unsigned)FRAC_CAN_XCP_RESPONSE_FRAME_ID,
+                           have_key ? "(calibration key loaded)" : "(no key: read-only)");
+        }
+        fprintf(stderr, "frac-ecu: %s, %s mode, law FRAC_FUZZY; rx 0x%03X..0x%03X, 0x%03X; DEVELOPMENT key; %s; "
                         "SIGTERM to stop\n",
                 opt.channel, timing,
                 (unsigned)FRAC_CAN_SENSOR_FL_FRAME_ID, (unsigned)FRAC_CAN_SENSOR_RR_FRAME_ID,
-                (unsigned)FRAC_CAN_TESTER_CMD_FRAME_ID);
+                (unsigned)FRAC_CAN_TESTER_CMD_FRAME_ID, xcp_text);
     }
 
     port.time_scale = opt.time_scale;
@@ -517,6 +743,7 @@ int main(int argc, char **argv)
         } else {
             production_iteration(&app, &port);
         }
+        service_cal_store(&port);
     }
 
     if (!opt.quiet) {

@@ -34,7 +34,7 @@ DEFAULT_BUILD_DIR = REPO_ROOT / "build" / "host"
 ECU_IN_BUILD = Path("firmware/ports/linux/frac-ecu")
 READY_PATTERN = re.compile(r"^frac-ecu: .* mode, law ")
 _SOURCE_SUFFIXES = frozenset({".c", ".h", ".cmake", ".txt"})
-COUNTER_PATTERN = re.compile(r"^frac-ecu: (app|port)\.(\w+)=(\d+)\s*$")
+COUNTER_PATTERN = re.compile(r"^frac-ecu: (app|port|xcp)\.(\w+)=(\d+)\s*$")
 SOURCE_DIRS = ("firmware/src", "firmware/include", "firmware/generated", "firmware/cmake", "firmware/ports/linux")
 
 
@@ -149,6 +149,10 @@ class EcuProcess:
         for t in self._threads:
             t.join(timeout=2.0)
 
+    def stderr_lines(self) -> list[str]:
+        """The last 50 lines the process wrote to stderr (start-up notes, warnings), oldest first."""
+        return list(self._stderr)
+
     def last_error_line(self) -> str:
         lines = [ln for ln in self._stderr if ln.strip()]
         return lines[-1].strip() if lines else ""
@@ -195,7 +199,7 @@ class EcuProcess:
         """Nothing: the process serves the bus on its own."""
 
     def close(self) -> dict[str, int]:
-        """SIGTERM, wait, and the counters ``frac-ecu`` printed (``app.*`` without prefix, ``port.*`` with)."""
+        """SIGTERM, wait, and the counters ``frac-ecu`` printed (``app.*`` without prefix, ``port.*``/``xcp.*`` with)."""
         if self.proc is not None and not self.killed:
             self._terminate(signal.SIGTERM)
         counters: dict[str, int] = {}
