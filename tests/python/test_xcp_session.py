@@ -107,13 +107,23 @@ def test_download_upload_checksum_revert_store(rig: Rig, tmp_path: Path) -> None
             addr, n = layout.region_address(region), layout.region_length(region)
             assert s.checksum(addr, n) == crc_check(s.upload(addr, n), "XCP_CRC_16_CITT")
         s.store()
-        image = (tmp_path / "nvm.bin").read_bytes()  # the emulated NVM: the working page, CAL region first
-        off = layout.characteristic("constant_kd").offset
-        assert struct.unpack_from("<i", image, off)[0] == 1500 * 2**14
-        assert len(image) == sum(layout.region_length(r) for r in range(layout.REGION_MEAS))
+        image = (tmp_path / "nvm.bin").read_bytes()  # the emulated NVM: header, the working page, CRC-32
+        off = 16 + layout.characteristic("constant_kd").offset
+        assert image[:4] == b"FRCL" and struct.unpack_from("<i", image, off)[0] == 1500 * 2**14
+        assert len(image) == 16 + sum(layout.region_length(r) for r in range(layout.REGION_MEAS)) + 4
+        assert image[16:-4] == rig.xcp.working_page()
         s.revert()
         assert s.read("constant_kd") == [326.5]  # the reference page: default.toml
     assert rig.xcp.counters()["xcp_writes_committed"] == 2
+    # a power-on with that NVM (frac-ecu --cal-store reads the same file): the stored page is the working page
+    nvm = tmp_path / "nvm.bin"
+    fresh = InProcessXcp(InProcessEcu(), KEY, nvm_path=nvm)
+    assert fresh.nvm_status == "stored page loaded" and fresh.working_page() == image[16:-4]
+    assert fresh.counters()["nvm_loaded"] == 1
+    nvm.write_bytes(image[:-1] + bytes([image[-1] ^ 1]))  # one bit of the CRC: refused, the reference page stays
+    refused = InProcessXcp(InProcessEcu(), KEY, nvm_path=nvm)
+    assert refused.nvm_status == "stored page refused: CRC-32 mismatch (corrupted)"
+    assert refused.counters()["nvm_refused"] == 1 and refused.working_page() == rig.xcp.working_page()
 
 
 def test_wrong_key_closes_the_session_and_locks_out_seeds(rig: Rig) -> None:

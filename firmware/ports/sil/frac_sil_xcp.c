@@ -20,7 +20,7 @@
 
 /** XCP frames between two drains: one response, or the DTOs of two steps (<= 2 x 9 ODTs of 64 cells). */
 #define FRAC_SIL_XCP_TX_QUEUE 32u
-#define FRAC_SIL_XCP_ABI_VERSION 1u
+#define FRAC_SIL_XCP_ABI_VERSION 2u
 
 typedef struct {
     frac_ecu_xcp ex;
@@ -54,6 +54,9 @@ uint32_t frac_sil_xcp_counter_value(const frac_sil_xcp *s, uint32_t index);
 bool frac_sil_xcp_store_pending(const frac_sil_xcp *s);
 void frac_sil_xcp_store_done(frac_sil_xcp *s);
 uint32_t frac_sil_xcp_page_region(const frac_sil_xcp *s, uint32_t region, uint8_t *out, uint32_t max_len);
+uint32_t frac_sil_xcp_nvm_image(const frac_sil_xcp *s, uint8_t *out, uint32_t max_len);
+int32_t frac_sil_xcp_nvm_load(frac_sil_xcp *s, const uint8_t *image, uint32_t len);
+const char *frac_sil_xcp_nvm_describe(int32_t verdict);
 
 static int queue_send(void *ctx, const frac_can_frame *frame)
 {
@@ -226,4 +229,21 @@ uint32_t frac_sil_xcp_page_region(const frac_sil_xcp *s, uint32_t region, uint8_
     }
     memcpy(out, p, length);
     return length;
+}
+
+/** The working page as the calibration image of the NVM (frac_ecu_xcp_nvm_image, the same file as frac-ecu's). */
+uint32_t frac_sil_xcp_nvm_image(const frac_sil_xcp *s, uint8_t *out, uint32_t max_len)
+{
+    return (s != NULL) ? frac_ecu_xcp_nvm_image(&s->ex, out, max_len) : 0u;
+}
+
+/** Power-on: a stored image becomes the working page if valid; the verdict (0 = loaded, frac_ecu_xcp_nvm_result). */
+int32_t frac_sil_xcp_nvm_load(frac_sil_xcp *s, const uint8_t *image, uint32_t len)
+{
+    return (s != NULL) ? (int32_t)frac_ecu_xcp_nvm_load(&s->ex, image, len) : (int32_t)FRAC_ECU_XCP_NVM_NOT_READY;
+}
+
+const char *frac_sil_xcp_nvm_describe(int32_t verdict)
+{
+    return frac_ecu_xcp_nvm_describe((frac_ecu_xcp_nvm_result)verdict);
 }

@@ -6,7 +6,9 @@ pages, address map, seed & key with AES-128-CMAC, DAQ on the control step) to an
 :meth:`InProcessXcp.on_frame` (XCP request ID to the slave, the rest to the application) and
 its XCP answers and DTOs come out of :meth:`pop_tx`. STORE_CAL_REQ is served by
 :meth:`service_store`: the working page goes to an emulated NVM file (temporary name, then
-rename), the host port's stand-in for flash.
+rename), the host port's stand-in for flash, as the calibration image ``frac-ecu --cal-store``
+writes (frac_ecu_xcp_nvm_image: header, page, CRC-32). Every :meth:`attach` is a power-on: a
+stored image is loaded if the library finds it valid (:attr:`nvm_status` says what happened).
 """
 
 from __future__ import annotations
@@ -21,7 +23,7 @@ from frac.sil.ecu import MAX_PAYLOAD, InProcessEcu, InProcessEcuError, message_f
 from frac.sil.library import CSignatures, declare_functions
 from frac.xcp import layout
 
-ABI_VERSION = 1
+ABI_VERSION = 2
 KEY_BYTES = 16
 
 _P = ctypes.c_void_p
@@ -40,7 +42,11 @@ _SIGNATURES: CSignatures = {
     "frac_sil_xcp_store_pending": (ctypes.c_bool, [_P]),
     "frac_sil_xcp_store_done": (None, [_P]),
     "frac_sil_xcp_page_region": (_U32, [_P, _U32, _P, _U32]),
+    "frac_sil_xcp_nvm_image": (_U32, [_P, _P, _U32]),
+    "frac_sil_xcp_nvm_load": (ctypes.c_int32, [_P, ctypes.c_char_p, _U32]),
+    "frac_sil_xcp_nvm_describe": (ctypes.c_char_p, [ctypes.c_int32]),
 }
+NVM_IMAGE_BYTES = 2232  # FRAC_ECU_XCP_NVM_BYTES: 16 B header + the page (layout.region_length of CAL, FAM_*) + CRC
 
 
 class InProcessXcp:
@@ -62,6 +68,7 @@ class InProcessXcp:
         self._ptr = ctypes.addressof(self._mem)
         self._key = bytes(key)
         self.nvm_path = nvm_path
+        self.nvm_status = "no NVM file"
         self.stores = 0
         self._id = _U32()
         self._flags = _U32()
@@ -77,6 +84,11 @@ class InProcessXcp:
         params = self.ecu._params.address if self.ecu._params is not None else None
         if not self._c.frac_sil_xcp_init(self._ptr, self.ecu._ptr, params, self._key, os.urandom(16)):
             raise InProcessEcuError("the ECU's XCP binding refused to start (frac_ecu_xcp_init returned false)")
+        if self.nvm_path is not None and self.nvm_path.is_file():
+            image = self.nvm_path.read_bytes()
+            verdict = int(self._c.frac_sil_xcp_nvm_load(self._ptr, image, len(image)))
+            text = self._c.frac_sil_xcp_nvm_describe(verdict).decode("ascii")
+            self.nvm_status = "stored page loaded" if verdict == 0 else f"stored page refused: {text}"
 
     def on_frame(self, msg: can.Message, now_us: int) -> None:
         """The ECU's receive path: XCP requests to the slave, other frames to the application (+ DAQ event)."""
@@ -102,8 +114,14 @@ class InProcessXcp:
         out["tx_overflow"] = int(self._c.frac_sil_xcp_tx_overflow(self._ptr))
         return out
 
+    def nvm_image(self) -> bytes:
+        """The working page as the calibration image of the NVM (header, CAL + FAM_LAMBDA + FAM_KD, CRC-32)."""
+        buf = (ctypes.c_uint8 * NVM_IMAGE_BYTES)()
+        n = int(self._c.frac_sil_xcp_nvm_image(self._ptr, buf, len(buf)))
+        return bytes(buf[:n])
+
     def working_page(self) -> bytes:
-        """The calibration working page as the NVM image holds it: the CAL, FAM_LAMBDA, FAM_KD regions back to back."""
+        """The calibration working page: the CAL, FAM_LAMBDA, FAM_KD regions back to back."""
         out = b""
         for region in (layout.REGION_CAL, layout.REGION_FAM_LAMBDA, layout.REGION_FAM_KD):
             buf = (ctypes.c_uint8 * layout.region_length(region))()
@@ -117,7 +135,7 @@ class InProcessXcp:
             return False
         if self.nvm_path is not None:
             tmp = self.nvm_path.with_name(self.nvm_path.name + ".tmp")
-            tmp.write_bytes(self.working_page())
+            tmp.write_bytes(self.nvm_image())
             os.replace(tmp, self.nvm_path)
         self.stores += 1
         self._c.frac_sil_xcp_store_done(self._ptr)
