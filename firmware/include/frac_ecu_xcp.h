@@ -154,7 +154,7 @@ const uint8_t *frac_ecu_xcp_page_region(const frac_ecu_xcp *ex, uint32_t region,
 #define FRAC_ECU_XCP_NVM_FORMAT_VERSION 1u
 #define FRAC_ECU_XCP_NVM_HEADER_BYTES 16u
 #define FRAC_ECU_XCP_NVM_PAYLOAD_BYTES \
-    ((uint32_t)(FRAC_XCP_MAP_CAL_END - FRAC_XCP_MAP_CAL_FIRST) + 2u * 4u * (uint32_t)FRAC_FAM_POINTS)
+    (FRAC_XCP_MAP_CAL_END - FRAC_XCP_MAP_CAL_FIRST + 2u * 4u * FRAC_FAM_POINTS) /* unsigned constants */
 /** Size of a calibration image (2232 B with the current map). */
 #define FRAC_ECU_XCP_NVM_BYTES (FRAC_ECU_XCP_NVM_HEADER_BYTES + FRAC_ECU_XCP_NVM_PAYLOAD_BYTES + 4u)
 

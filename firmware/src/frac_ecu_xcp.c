@@ -564,6 +564,8 @@ frac_ecu_xcp_nvm_result frac_ecu_xcp_nvm_load(frac_ecu_xcp *ex, const uint8_t *i
             verdict = FRAC_ECU_XCP_NVM_LIMITS;
         } else if (frac_params_check(&ex->cal) != FRAC_STATUS_OK) {
             verdict = FRAC_ECU_XCP_NVM_PARAMS;
+        } else {
+            /* valid: the stored page is the working page from the next step on */
         }
         if (verdict != FRAC_ECU_XCP_NVM_OK) {
             working_from_reference(ex); /* nothing of a refused image stays */

@@ -12,42 +12,13 @@
  * - the linux port's file store (firmware/ports/linux/frac_cal_store.c): a missing file is "none", a
  *   written file loads back, a truncated or corrupted one is refused, the write leaves no temporary file.
  */
-#include <setjmp.h>
-#include <stdarg.h>
-#include <stddef.h>
-#include <stdint.h>
 #include <stdio.h>
 #include <stdlib.h>
-#include <string.h>
 #include <unistd.h>
 
-#include <cmocka.h>
-
-#include "frac_app.h"
 #include "frac_cal_store.h"
-#include "frac_calibration.h"
-#include "frac_can.h"
-#include "frac_e2e.h"
-#include "frac_ecu_xcp.h"
 #include "frac_guard.h"
-
-#define MAX_TX 16u
-
-typedef struct {
-    frac_can_frame tx[MAX_TX];
-    uint32_t n;
-} port_log;
-
-typedef struct {
-    frac_app app;
-    frac_ecu_xcp ex;
-    port_log log;
-    uint8_t counter[4];
-    uint32_t now;
-} ecu;
-
-static const uint8_t k_key[16] = { 0x10, 0x32, 0x54, 0x76 };
-static const uint8_t k_nonce[16] = { 0x5A };
+#include "frac_test_ecu_xcp.h"
 
 static ecu g_a;
 static ecu g_b;
@@ -60,34 +31,6 @@ static uint8_t g_image[FRAC_ECU_XCP_NVM_BYTES];
 #define OFF_RESERVED (FRAC_ECU_XCP_NVM_HEADER_BYTES + (uint32_t)offsetof(frac_params, reserved) - FRAC_XCP_MAP_CAL_FIRST)
 #define OFF_FAM_KD (FRAC_ECU_XCP_NVM_HEADER_BYTES + FRAC_XCP_MAP_CAL_END - FRAC_XCP_MAP_CAL_FIRST + 4u * FRAC_FAM_POINTS)
 #define PAYLOAD_END (FRAC_ECU_XCP_NVM_HEADER_BYTES + FRAC_ECU_XCP_NVM_PAYLOAD_BYTES)
-
-static int log_send(void *ctx, const frac_can_frame *f)
-{
-    port_log *l = (port_log *)ctx;
-    if (l->n < MAX_TX) {
-        l->tx[l->n++] = *f;
-    }
-    return 0;
-}
-
-static void ecu_init(ecu *e, bool with_xcp)
-{
-    frac_port port;
-    memset(e, 0, sizeof *e);
-    port.ctx = &e->log;
-    port.send = log_send;
-    assert_true(frac_app_init(&e->app, &frac_default_params, &port, NULL));
-    if (with_xcp) {
-        assert_true(frac_ecu_xcp_init(&e->ex, &e->app, &frac_default_params, &port, k_key, k_nonce));
-    }
-    e->now = 1000000u;
-}
-
-static void put_i16(uint8_t *p, int16_t v)
-{
-    p[0] = (uint8_t)((uint16_t)v & 0xFFu);
-    p[1] = (uint8_t)((uint16_t)v >> 8);
-}
 
 static void put_i32(uint8_t *p, int32_t v)
 {
@@ -103,58 +46,25 @@ static void reseal(uint8_t *image)
     put_i32(&image[PAYLOAD_END], (int32_t)frac_guard_crc32(image, PAYLOAD_END));
 }
 
-
-static const uint32_t k_sensor_id[4] = { FRAC_CAN_SENSOR_FL_FRAME_ID, FRAC_CAN_SENSOR_FR_FRAME_ID,
-                                         FRAC_CAN_SENSOR_RL_FRAME_ID, FRAC_CAN_SENSOR_RR_FRAME_ID };
-
-/* One 1 ms step of a plausible trajectory (deflection change = rate x 1 ms; LSB 5 um and 0.1 mm/s), at
- * 1.5 m/s so that the law's forces are near the limit: four sensor frames, then the application's tick
- * and the DAQ event. Step k of every ECU gets the same frames. */
+/* One 1 ms step of a plausible trajectory at 1.5 m/s (forces near the limit): four sensor frames, then the
+ * application's tick and the DAQ event. Step k of every ECU gets the same frames. */
 static void step(ecu *e, uint32_t k)
 {
     const int16_t r = 15000;
-    const int16_t d = (int16_t)(5000 + (int32_t)k * 300);
+    const int16_t d = (int16_t)(5000 + (int32_t)k * 300); /* next_deflection at a constant rate */
     uint32_t c;
     e->log.n = 0u;
     for (c = 0u; c < 4u; ++c) {
-        frac_can_frame f;
-        memset(&f, 0, sizeof f);
-        f.id = k_sensor_id[c];
-        f.flags = (uint8_t)(FRAC_CAN_FLAG_FD | FRAC_CAN_FLAG_BRS);
-        f.len = 8u;
-        f.data[1] = (uint8_t)(e->counter[c] & 0x0Fu);
-        put_i16(&f.data[2], d);
-        put_i16(&f.data[4], r);
-        put_i16(&f.data[6], (int16_t)(r / 2));
-        (void)frac_e2e_seal((uint16_t)f.id, f.data, 8u);
-        e->counter[c] = frac_e2e_counter_next(e->counter[c]);
-        frac_app_on_frame(&e->app, &f, e->now);
+        ecu_sensor(e, c, d, r, (int16_t)(r / 2));
     }
-    e->now += 1000u;
-    assert_true(frac_app_tick(&e->app, e->now));
-    if (e->ex.ready) {
-        frac_ecu_xcp_step_done(&e->ex, e->now);
-    }
+    ecu_tick(e);
 }
 
-/* ActuatorCmd force of a corner (13-bit fields from bit 12, N) in this step's frames. */
 static int16_t actuator_force(const ecu *e, uint32_t corner)
 {
-    uint32_t i;
-    for (i = 0u; i < e->log.n; ++i) {
-        if (e->log.tx[i].id == FRAC_CAN_ACTUATOR_CMD_FRAME_ID) {
-            uint64_t v = 0u;
-            int b;
-            uint32_t u;
-            for (b = 7; b >= 0; --b) {
-                v = (v << 8) | e->log.tx[i].data[b];
-            }
-            u = (uint32_t)((v >> (12u + 13u * corner)) & 0x1FFFu);
-            return (int16_t)((u & 0x1000u) ? (int32_t)u - 0x2000 : (int32_t)u);
-        }
-    }
-    fail_msg("no ActuatorCmd in this step");
-    return 0;
+    const frac_can_frame *act = last_actuator(e);
+    assert_non_null(act);
+    return act_force(act, corner);
 }
 
 static bool working_is_reference(const frac_ecu_xcp *ex)
