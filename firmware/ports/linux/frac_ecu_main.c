@@ -359,10 +359,14 @@ static int load_xcp_key(const options *o, uint8_t key[FRAC_ECU_XCP_KEY_BYTES])
             fprintf(stderr, "frac-ecu: %s: cannot read the XCP key file (%s)\n", o->xcp_key_file, strerror(errno));
             return -1;
         }
+        int bad;
         n = fread(text, 1u, sizeof text - 1u, f);
+        bad = ferror(f) || (n == sizeof text - 1u && fgetc(f) != EOF); /* read error, or too long */
         (void)fclose(f);
         text[n] = '\0';
-        if (parse_xcp_key(text, key) != 0) {
+        bad = bad || parse_xcp_key(text, key) != 0;
+        memset(text, 0, sizeof text);
+        if (bad) {
             fprintf(stderr, "frac-ecu: %s: the XCP key must be 32 hex digits (16 bytes)\n", o->xcp_key_file);
             return -1;
         }
