@@ -286,3 +286,108 @@ def test_frac_ecu_reopens_a_lost_interface_and_refuses_a_classic_one(results: Pa
         assert res.returncode == 2 and "is not CAN FD" in res.stderr
     finally:
         subprocess.run(["ip", "link", "del", "fraccl0"], check=False)
+
+
+# ------------------------------------------------------------------ XCP on frac-ecu (pyxcp over vcan0)
+
+#: a test key (no key is in the repository; `frac xcp --key-file` reads the same 32 hex digits)
+XCP_KEY = bytes.fromhex("00112233445566778899aabbccddeeff")
+
+
+def test_frac_ecu_xcp_session_daq_refused_write_and_stored_page(tmp_path: Path, figures: dict[str, Any]) -> None:
+    """frac-ecu's XCP slave through the project's pyxcp client: CONNECT, GET_STATUS, SHORT_UPLOAD, GET_SEED/UNLOCK,
+    DOWNLOAD + read-back, a refused out-of-limits write, ~1 s of DAQ on the control-step event, STORE_CAL_REQ; then
+    two power-ons: the stored page is loaded, and a corrupted one is refused (reference kept, said and counted)."""
+    import struct
+    import time
+
+    from frac.hil.ecu_process import EcuProcess, find_ecu
+    from frac.xcp import layout
+    from frac.xcp.client import XcpError, XcpSession, XcpTarget, signal_by_name
+
+    key_file, store = tmp_path / "cal.key", tmp_path / "cal.bin"
+    key_file.write_text(XCP_KEY.hex() + "\n")
+    args = ("--xcp-key-file", str(key_file), "--cal-store", str(store),
+            *(("--test-time-scale", repr(ATTACK_SCALE)) if ATTACK_SCALE != 1.0 else ()))  # fmt: skip
+    target = XcpTarget(interface="socketcan", channel=CHANNEL, timeout_s=2.0, key=XCP_KEY)
+    fmax = layout.characteristic("force_limit")
+    cycle = signal_by_name("cycle_counter")
+
+    def start() -> EcuProcess:
+        ecu = EcuProcess(find_ecu(), CHANNEL, ready_timeout_s=20.0, extra_args=args)
+        ecu.start()
+        return ecu
+
+    t0 = time.monotonic()
+    ecu = start()
+    try:
+        t_session = time.monotonic()
+        with XcpSession(target) as s:  # CONNECT, GET_COMM_MODE_INFO, GET_STATUS + GET_SEED/UNLOCK of both resources
+            connect_s = time.monotonic() - t_session
+            status = s.master.getStatus()
+            assert not status.resourceProtectionStatus.calpag and not status.resourceProtectionStatus.daq
+            c1 = struct.unpack("<I", bytes(s.master.shortUpload(4, cycle.address))[:4])[0]
+            reference_fmax = s.read("force_limit")
+            s.write("force_limit", [1500.0])  # one DOWNLOAD, range-checked by the ECU
+            assert s.read("force_limit") == [1500.0]
+            with pytest.raises(XcpError, match="ERR_OUT_OF_RANGE"):  # 4001 N, past the tool's own check
+                s.download(fmax.address, struct.pack("<i", 4001 * 2**16))
+            assert s.read("force_limit") == [1500.0], "a refused write changes nothing"
+            c2 = struct.unpack("<I", bytes(s.master.shortUpload(4, cycle.address))[:4])[0]
+            assert c2 > c1, "the ECU steps on its own tick during the session"
+            t_daq_setup = time.monotonic()
+            stop = s.start_daq([cycle, signal_by_name("force_cmd_FL"), signal_by_name("mode")])
+            t_daq = time.monotonic()
+            time.sleep(1.0)
+            rec = stop()
+            daq_wall_s = time.monotonic() - t_daq
+            daq_setup_s = t_daq - t_daq_setup
+            s.store(timeout_s=10.0)  # SET_REQUEST STORE_CAL_REQ, polled by GET_STATUS until the file is written
+        session_s = time.monotonic() - t_session
+    finally:
+        c = ecu.close()
+    n = len(rec.timestamps_us)
+    steps = rec.raw[:, 0]
+    span_s = (int(rec.timestamps_us[-1]) - int(rec.timestamps_us[0])) / 1e6
+    ecu_rate = (n - 1) / span_s  # samples per second of the ECU's (scaled) clock: its control rate, 1 kHz
+    wall_rate = n / daq_wall_s
+    figures["xcp_vcan"] = {"session_s": round(session_s, 2), "connect_unlock_s": round(connect_s, 2),
+                           "daq_setup_s": round(daq_setup_s, 2), "ecu_start_s": round(t_session - t0, 2),
+                           "daq_samples": n, "daq_wall_s": round(daq_wall_s, 2),
+                           "daq_rate_ecu_clock_hz": round(ecu_rate, 1), "daq_rate_wall_hz": round(wall_rate, 1),
+                           "time_scale": ATTACK_SCALE, "deadline_misses": c.get("port.deadline_misses")}  # fmt: skip
+    print("xcp on vcan:", figures["xcp_vcan"])
+    assert np.array_equal(steps, np.arange(steps[0], steps[0] + n)), "one sample per control step, none lost"
+    assert 600.0 <= ecu_rate <= 1400.0, "DAQ at the control rate (1 kHz of the ECU's clock; VM scheduling +-40 %)"
+    assert 0.5 * 1000.0 * ATTACK_SCALE <= wall_rate <= 1.5 * 1000.0 * ATTACK_SCALE + 5
+    assert c["xcp.xcp_writes_committed"] == 1 and c["xcp.writes_out_of_limits"] == 1
+    assert c["xcp.xcp_key_failures"] == 0 and c["xcp.seeds"] == 2
+    assert c["xcp.xcp_dto_dropped"] == 0 and c["xcp.tx_failed"] == 0 and c["xcp.xcp_dto_sent"] >= n
+    assert c["xcp.stores"] == 1 and c["port.cal_store_writes"] == 1 and c["port.cal_store_loaded"] == 0
+    assert c["rx_frames"] == 0 and c["unknown_id"] == 0, "no XCP frame reached the application"
+
+    # power-on with the stored page: F_max = 1500 N from the file
+    t_restart = time.monotonic()
+    ecu = start()
+    try:
+        assert any("stored calibration page loaded" in ln for ln in ecu.stderr_lines())
+        with XcpSession(target) as s:
+            assert s.read("force_limit") == [1500.0]
+    finally:
+        c = ecu.close()
+    assert c["port.cal_store_loaded"] == 1 and c["xcp.nvm_loaded"] == 1
+    figures["xcp_vcan"]["power_on_and_read_s"] = round(time.monotonic() - t_restart, 2)
+    # power-on with a corrupted page (one bit of F_max): refused, the built-in reference, one line, counted
+    image = bytearray(store.read_bytes())
+    image[16 + fmax.offset + 2] ^= 0x01
+    store.write_bytes(bytes(image))
+    ecu = start()
+    try:
+        refused = [ln for ln in ecu.stderr_lines() if "stored calibration page refused" in ln]
+        assert len(refused) == 1 and "CRC-32 mismatch" in refused[0]
+        with XcpSession(target) as s:
+            assert s.read("force_limit") == reference_fmax
+    finally:
+        c = ecu.close()
+    assert c["port.cal_store_refused"] == 1 and c["xcp.nvm_refused"] == 1 and c["port.cal_store_loaded"] == 0
+    figures["xcp_vcan"]["test_s"] = round(time.monotonic() - t0, 1)

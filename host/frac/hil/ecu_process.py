@@ -199,14 +199,14 @@ class EcuProcess:
         """Nothing: the process serves the bus on its own."""
 
     def close(self) -> dict[str, int]:
-        """SIGTERM, wait, and the counters ``frac-ecu`` printed (``app.*`` without prefix, ``port.*``/``xcp.*`` with)."""
+        """SIGTERM, wait, and the counters ``frac-ecu`` printed (``app.*`` bare, ``port.*``/``xcp.*`` prefixed)."""
         if self.proc is not None and not self.killed:
             self._terminate(signal.SIGTERM)
         counters: dict[str, int] = {}
         for line in self._stdout:
             m = COUNTER_PATTERN.match(line)
             if m:
-                key = m.group(2) if m.group(1) == "app" else f"port.{m.group(2)}"
+                key = m.group(2) if m.group(1) == "app" else f"{m.group(1)}.{m.group(2)}"
                 counters[key] = int(m.group(3))
         counters["restarts"] = self.restarts
         self.final_counters = counters
