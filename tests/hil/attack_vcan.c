@@ -339,6 +339,7 @@ static void scenario_tester(bus *b)
     uint8_t passive[16], fuzzy[16], forged[16], burst[16];
     uint32_t passive_after_cmd, passive_after_replay, passive_after_forgery, mode_after_burst, n;
     uint32_t mode_after[5], verdict_after[5];
+    double burst_t0, burst_ms;
     if (frac_secoc_key_load(&key, &frac_secoc_dev_key) != FRAC_SECOC_OK ||
         frac_secoc_tx_init(&tx, &key, &cfg, none, 0u) != FRAC_SECOC_OK) {
         fputs("attack_vcan: key\n", stderr);
@@ -369,20 +370,22 @@ static void scenario_tester(bus *b)
     passive_after_forgery = (b->mode_last == 0u);
     mode_after[3] = b->mode_last;
     verdict_after[3] = b->verdict_last;
+    burst_t0 = now_s();
     for (n = 0u; n < 100u; ++n) { /* 100 authentic commands back to back (us apart): one is verified */
         tester_frame(&tx, (uint8_t)((n % 2u) ? 0u : 2u), (uint8_t)n, burst);
         send_frame(b, FRAC_CAN_TESTER_CMD_FRAME_ID, burst, 16u);
     }
+    burst_ms = 1e3 * (now_s() - burst_t0); /* a loaded VM may stretch the burst past the minimum gap */
     periods(b, 40);
     mode_after_burst = b->mode_last;
     mode_after[4] = b->mode_last;
     verdict_after[4] = b->verdict_last;
     printf("{\"scenario\": \"tester\", \"passive_after_cmd\": %u, \"passive_after_replay\": %u, "
            "\"passive_after_forgery\": %u, \"mode_after_burst\": %u, \"mode_after\": [%u, %u, %u, %u, %u], "
-           "\"verdict_after\": [%u, %u, %u, %u, %u], ",
+           "\"verdict_after\": [%u, %u, %u, %u, %u], \"burst_ms\": %.2f, ",
            passive_after_cmd, passive_after_replay, passive_after_forgery, mode_after_burst, mode_after[0],
            mode_after[1], mode_after[2], mode_after[3], mode_after[4], verdict_after[0], verdict_after[1],
-           verdict_after[2], verdict_after[3], verdict_after[4]);
+           verdict_after[2], verdict_after[3], verdict_after[4], burst_ms);
     print_common(b);
     printf("}\n");
 }

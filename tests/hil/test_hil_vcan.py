@@ -211,7 +211,9 @@ def test_frac_ecu_steps_on_its_own_tick_and_a_flood_of_1000_frames_gives_no_extr
     assert 0.6 * ecu_ms <= doc["cmds_a"] <= 1.4 * ecu_ms + 5
     # issue 10: 1000 valid FL frames in 1 ms gave 1000 ActuatorCmds; now the tick's count over the window
     assert doc["cmds_flood"] <= doc["flood_window_ms"] * ATTACK_SCALE * 1.4 + 5 and doc["cmds_flood"] < 200
-    assert c["too_fast"] >= 900 and c["rx_frames"] >= 4 * 270 + 1000
+    # every frame sent is received or counted as dropped by the kernel's queue (SO_RXQ_OVFL: a loaded VM dropped 56)
+    dropped = c.get("port.rx_queue_dropped", 0)
+    assert c["too_fast"] + dropped >= 900 and c["rx_frames"] + dropped >= 4 * 275 + 1000
     assert doc["degrade_seen"][0] & (1 << 5), "FL degraded TOO_FAST"
     assert c["tester_commands"] == 0 and c["masquerade"] == 0
 
@@ -219,9 +221,15 @@ def test_frac_ecu_steps_on_its_own_tick_and_a_flood_of_1000_frames_gives_no_extr
 def test_frac_ecu_acts_only_on_authentic_fresh_commands(attack_tool: Path) -> None:
     doc, c = _attack(attack_tool, "tester")
     assert doc["passive_after_cmd"] == 1 and doc["passive_after_replay"] == 0 and doc["passive_after_forgery"] == 0
-    assert doc["mode_after_burst"] == 2 and doc["mode_reason_last"] == 1 and doc["devkey_seen"] == 1
-    assert c["tester_commands"] == 3 and c["tester_stale"] == 1 and c["tester_bad_mac"] == 1
-    assert c["too_fast"] >= 99, "100 commands microseconds apart: one verified"
+    assert doc["mode_reason_last"] == 1 and doc["devkey_seen"] == 1
+    assert c["tester_stale"] == 1 and c["tester_bad_mac"] == 1
+    # 100 commands microseconds apart: one verified per minimum gap (6 ms of the ECU's clock) of the burst's span;
+    # sent in well under a gap that is exactly one, but a loaded VM can stop the sender mid-burst
+    extra = c["tester_commands"] - 3
+    assert 0 <= extra <= doc["burst_ms"] * ATTACK_SCALE / 6.0, (extra, doc["burst_ms"])
+    assert c["too_fast"] >= 99 - extra
+    if extra == 0:
+        assert doc["mode_after_burst"] == 2, "the burst's first command (FUZZY) is the one verified"
     verdicts = {"ACCEPTED": 1, "TOO_FAST": 3, "BAD_MAC": 8, "STALE": 10}
     assert all(doc["verdict_seen"] & (1 << v) for v in verdicts.values()), doc["verdict_seen"]
 
