@@ -12,7 +12,9 @@
 #
 # Images: frac_selftest (harness), frac_law_vectors (the FRAC law on the
 # recorded vectors of suites/frac_target_vectors.c), frac_app_cycle (the ECU
-# application's receive + step + transmit cycle on the same frames).
+# application's receive + step + transmit cycle on the same frames), frac_secoc
+# (AES/CMAC/SecOC), frac_xcp_vectors (the XCP slave), frac_ecu_xcp_vectors (the
+# ECU's XCP binding on the app: pages, writes, seed & key, DAQ, NVM image).
 # Also passes only if every run exits 0. Prints one line per comparison and the
 # summary line "N passed, N failed". Outputs are kept in BUILD_ROOT/target-compare/
 # (NAME.host.txt / NAME.target.txt: the full outputs, C/S/K lines included).
@@ -24,7 +26,7 @@ run_qemu="$here/run-qemu.sh"
 build_root="$root/build"
 do_build=1
 jobs=2
-images=(frac_selftest frac_law_vectors frac_app_cycle frac_secoc frac_xcp_vectors)
+images=(frac_selftest frac_law_vectors frac_app_cycle frac_secoc frac_xcp_vectors frac_ecu_xcp_vectors)
 
 filter() { grep -E '^[TVER]( |$)' "$1" || true; }
 
@@ -51,7 +53,7 @@ compare_one() {
 }
 
 if [ "${1:-}" = "--pair" ]; then
-    [ $# -ge 3 ] || { sed -n '2,21p' "$0" >&2; exit 2; }
+    [ $# -ge 3 ] || { sed -n '2,20p' "$0" >&2; exit 2; }
     out="$build_root/target-compare"
     if compare_one "$(basename "$3")" "$2" "$3" "$out" "${4:-}"; then
         echo "1 passed, 0 failed"; exit 0
@@ -64,7 +66,7 @@ while getopts "B:j:nh" opt; do
         B) build_root="$(cd "$OPTARG" 2>/dev/null && pwd || echo "$OPTARG")" ;;
         j) jobs="$OPTARG" ;;
         n) do_build=0 ;;
-        *) sed -n '2,21p' "$0" >&2; exit 2 ;;
+        *) sed -n '2,20p' "$0" >&2; exit 2 ;;
     esac
 done
 shift $((OPTIND - 1))

@@ -6,7 +6,8 @@ Skipped when the cross toolchain, QEMU or cmake is missing.
 
 What must hold, bit for bit:
 
-* every V line of every image (self-test, law vectors, ECU app cycle, AES/CMAC/SecOC) is identical on the host
+* every V line of every image (self-test, law vectors, ECU app cycle, AES/CMAC/SecOC, XCP slave, the ECU's XCP
+  binding) is identical on the host
   twin, the Cortex-M4 (mps2-an386) and the Cortex-M0+ build (run on the microbit Cortex-M0);
 * the law vectors replayed through the Python SIL binding (frac.firmware.FixedFracController,
   libfrac_sil.so) give the same V lines as the host twin: binding = host build = target;
@@ -51,7 +52,7 @@ def test_host_and_target_outputs_identical(built: str) -> None:
     assert " 0 failed" in built, built
     # the law and ECU app suites ran on both targets (not just the harness images)
     for target in ("cm4", "cm0"):
-        for image in ("frac_law_vectors", "frac_app_cycle", "frac_secoc", "frac_xcp_vectors"):
+        for image in ("frac_law_vectors", "frac_app_cycle", "frac_secoc", "frac_xcp_vectors", "frac_ecu_xcp_vectors"):
             assert re.search(rf"^ok +{target}/{image}: [1-9]\d* vectors identical", built, re.M), built
 
 
@@ -65,6 +66,7 @@ def test_ctest_on_target(built: str, target: str) -> None:
         "frac_app_cycle.qemu",
         "frac_secoc.qemu",
         "frac_xcp_vectors.qemu",
+        "frac_ecu_xcp_vectors.qemu",
         "frac_cm_size_budgets",
         "frac_cm_stack_budgets",
     ):

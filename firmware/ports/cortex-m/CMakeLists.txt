@@ -8,7 +8,8 @@
 #   cmake -S firmware/ports/cortex-m -B build/cm-host && cmake --build build/cm-host -j2
 # Also usable as add_subdirectory() of the top-level project (it then reuses frac_core).
 # Images: frac_selftest (harness), frac_law_vectors, frac_app_cycle (the library on the
-# recorded vectors of suites/, see docs/porting.md), frac_secoc (AES/CMAC/SecOC), frac_xcp_vectors (XCP slave).
+# recorded vectors of suites/, see docs/porting.md), frac_secoc (AES/CMAC/SecOC), frac_xcp_vectors (XCP slave),
+# frac_ecu_xcp_vectors (the ECU's XCP binding: pages, writes, seed & key, DAQ, NVM image).
 #
 # Options / variables:
 #   FRAC_CORE_SOURCES   library sources built into frac_core (default: firmware/cmake/frac_sources.cmake)
@@ -188,6 +189,8 @@ frac_add_test_image(frac_app_cycle SOURCES suites/app_cycle.c ${FRAC_ROOT}/firmw
     LIBS frac_cm_vectors frac_core)
 frac_add_test_image(frac_secoc SOURCES suites/secoc.c ${FRAC_ROOT}/firmware/keys/frac_secoc_dev_key.c LIBS frac_core)
 frac_add_test_image(frac_xcp_vectors SOURCES suites/xcp_vectors.c LIBS frac_core)  # XCP slave, docs/xcp.md
+# The ECU's XCP binding (frac_ecu_xcp.c) on the real app and law, docs/xcp.md 11.
+frac_add_test_image(frac_ecu_xcp_vectors SOURCES suites/ecu_xcp_vectors.c LIBS frac_cm_vectors frac_core)
 
 # Harness self-tests: exit statuses and fault reporting on target.
 if(FRAC_CM_CROSS AND FRAC_QEMU)
@@ -207,7 +210,7 @@ endif()
 if(FRAC_CM_CROSS AND Python3_FOUND)
     set(_scripts "${FRAC_CM_DIR}/scripts")
     set(_budgets "${FRAC_CM_DIR}/budgets.json")
-    set(_images frac_law_vectors frac_app_cycle frac_secoc frac_xcp_vectors)
+    set(_images frac_law_vectors frac_app_cycle frac_secoc frac_xcp_vectors frac_ecu_xcp_vectors)
     set(_libs $<TARGET_FILE:frac_core>)
     set(_maps)
     set(_elfs)
