@@ -1,8 +1,10 @@
 """``frac report``: the page builds, opens in a real browser without a broken image or a console error, has every
 section and a filled row for every claim; claims are quoted verbatim; two calibrations sit side by side.
 
-The reports are built once per module with ``--quick`` (about a minute each). The browser is Debian's
-``chromium`` (installed by .ci/setup.sh); without it the browser test is skipped, unless CI is set.
+The page is built once per module: in the default test set (CI) with :data:`CI_REPORT` — every section,
+figure and claim of the real report, with records and grids cut to the bone (about a minute on two
+cores); with ``--slow`` with ``frac report --quick``. The browser is Debian's ``chromium`` (installed by
+.ci/setup.sh); without it the browser test is skipped, unless CI is set.
 """
 
 from __future__ import annotations
@@ -27,20 +29,28 @@ from frac.cli import main
 from frac.frontier.measure import STANDARD_CASES
 from frac.report.claims import CLAIMS, FAILS, HOLDS, PARTLY
 from frac.report.cli import make_report
+from frac.frf.closed_loop import DwellSettings
 from frac.report.config import QUICK
 from frac.report.sections import FIGURES
-
-pytestmark = pytest.mark.slow
 
 SECTIONS = ("scenario", "ramp", "frf", "mass", "random", "frontier", "claims", "evidence")
 VERDICTS = (HOLDS, PARTLY, FAILS)
 WINDOW = (1280, 1600)
 
 
+#: the report of the default test set: QUICK on one road with 4 s records, a 2-per-octave grid, short dwells (the HIL
+#: run long enough to reach the ramp, so that SIL = HIL is checked on a loaded actuator)
+CI_REPORT = replace(QUICK, name="ci", road_cases=(STANDARD_CASES[0],), random_duration_s=4.0, frf_per_octave=2.0,
+                    frf_settings=DwellSettings(settle_s=1.0, periods=2), fixed_random_duration_s=0.5)  # fmt: skip
+
+
 @pytest.fixture(scope="module")
-def report(tmp_path_factory: pytest.TempPathFactory) -> Path:
+def report(tmp_path_factory: pytest.TempPathFactory, pytestconfig: pytest.Config) -> Path:
     out = tmp_path_factory.mktemp("report")
-    assert main(["report", "--quick", "--quiet", "--out", str(out)]) == 0
+    if pytestconfig.getoption("--slow"):
+        assert main(["report", "--quick", "--quiet", "--out", str(out)]) == 0
+    else:
+        make_report([None], out, CI_REPORT, command="frac report")
     return out
 
 
@@ -155,7 +165,8 @@ def test_page_needs_no_network(report: Path) -> None:
 
 def test_manifest_says_complete_and_lists_the_files(report: Path) -> None:
     run = json.loads((report / "run.json").read_text())
-    assert run["status"] == "complete" and run["command"] == "report" and run["settings"]["configuration"] == "quick"
+    assert run["status"] == "complete" and run["command"] == "report"
+    assert run["settings"]["configuration"] in {"quick", CI_REPORT.name}
     assert {f["name"] for f in run["files"]} == {p.name for p in report.iterdir() if p.name != "run.json"}
     assert all(f["sha256"] and f["bytes"] == (report / f["name"]).stat().st_size for f in run["files"])
     assert len(run["calibrations"]) == 1 and len(run["calibrations"][0]["sha256"]) == 64
@@ -230,6 +241,7 @@ def test_claims_are_quoted_verbatim_from_the_paper() -> None:
     assert missing == [], f"claims not found verbatim in the paper: {missing}"
 
 
+@pytest.mark.slow
 def test_two_calibrations_side_by_side(two_calibrations: tuple[Path, Path]) -> None:
     out, _stiffer = two_calibrations
     html = (out / "index.html").read_text(encoding="utf-8")

@@ -109,7 +109,8 @@ def sil_vs_hil(cal: Calibration, road: Road, duration_s: float) -> SilVsHil:
 
 
 def fam_table_error(cal: Calibration) -> dict[str, float]:
-    """Max |C table lookup − exact Mamdani| over the span of each output (λ, K_D), on 100 001 inputs z ∈ [−1, 1]."""
+    """Max |C table lookup − exact Mamdani| of each output (λ, K_D) on 100 001 inputs z ∈ [−1, 1], as a share of
+    the output's span (``<name>_scale`` 0.0) or, for a flat output, of its value (``<name>_scale`` 1.0)."""
     from frac.fam import ScheduleFam
     from frac.sil.law import law_library
     from frac.sil.params import make_params
@@ -122,11 +123,34 @@ def fam_table_error(cal: Calibration) -> dict[str, float]:
     kd_q = np.zeros_like(z_q30)
     lib.cdll.frac_sil_fam_batch(params.address, z_q30.ctypes.data, z_q30.size, lam_q.ctypes.data, kd_q.ctypes.data)
     lam_exact, kd_exact = fam.gains_many(z_q30 / 2**30)
+    lam_err, lam_scale = _relative_error(lam_q / 2**24, lam_exact)
+    kd_err, kd_scale = _relative_error(kd_q / 2**14, kd_exact)
     return {
-        "lambda": float(np.max(np.abs(lam_q / 2**24 - lam_exact)) / np.ptp(lam_exact)),
-        "kd": float(np.max(np.abs(kd_q / 2**14 - kd_exact)) / np.ptp(kd_exact)),
+        "lambda": lam_err,
+        "kd": kd_err,
+        "lambda_scale": lam_scale,
+        "kd_scale": kd_scale,
         "points": float(FAM_POINTS),
     }
+
+
+#: an output whose span is below this share of its magnitude is flat (a calibration with one K_D for every z)
+FLAT_SPAN = 1e-6
+
+
+def _relative_error(table: np.ndarray, exact: np.ndarray) -> tuple[float, float]:
+    """(max |table − exact| / scale, scale): the scale is the output's span, or its magnitude when the output is flat.
+
+    Dividing by the span of a flat output (the default calibration's K_D, span ~1e-13 N s/m) would turn a
+    rounding error of 1e-5 N s/m into a "relative error" of 10⁸; the report would then show a table as broken
+    that is exact to its LSB. ``scale`` is reported with the figure (``span`` or ``value`` in the page).
+    """
+    err = float(np.max(np.abs(table - exact)))
+    magnitude = float(np.max(np.abs(exact)))
+    span = float(np.ptp(exact))
+    if span > FLAT_SPAN * magnitude:
+        return err / span, 0.0
+    return (err / magnitude if magnitude > 0.0 else err), 1.0
 
 
 def target_figures(path: Path = TARGET_BENCH_JSON) -> dict[str, Any] | None:

@@ -603,8 +603,8 @@ def _evidence_section(d: ReportData, refs: dict[str, FigureRef]) -> str:
             [
                 [
                     s.label,
-                    f"{d.fam_error[s.key]['lambda']:.2e}",
-                    f"{d.fam_error[s.key]['kd']:.2e}",
+                    _fam_error_cell(d.fam_error[s.key], "lambda"),
+                    _fam_error_cell(d.fam_error[s.key], "kd"),
                     f"{d.fam_error[s.key]['points']:.0f}",
                 ]
                 for s in d.floats
@@ -616,6 +616,13 @@ def _evidence_section(d: ReportData, refs: dict[str, FigureRef]) -> str:
     timing = [[k, f"{v:.1f}"] for k, v in d.timings_s.items()]
     parts.append("<h3>How long this report took</h3>" + table(["stage", "wall time (s)"], timing))
     return "".join(parts)
+
+
+def _fam_error_cell(err: dict[str, float], name: str) -> str:
+    """The error as a share of the span, or "… of the value (flat)" for an output that is the same for every input."""
+    if err.get(f"{name}_scale", 0.0) == 1.0:
+        return f"{err[name]:.2e} of the value (flat)"
+    return f"{err[name]:.2e}"
 
 
 def _target_table(d: ReportData) -> str:
