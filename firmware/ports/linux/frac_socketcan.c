@@ -139,6 +139,38 @@ frac_sc_result frac_sc_open(frac_sc *sc)
     return FRAC_SC_OK;
 }
 
+/* A reading of CLOCK_MONOTONIC - CLOCK_REALTIME is tight when the two realtime reads around the monotonic one
+ * are at most this far apart; its error is then at most half of it. */
+#define CLOCK_OFFSET_TIGHT_US 100
+#define CLOCK_OFFSET_TRIES 3
+
+/* CLOCK_MONOTONIC - CLOCK_REALTIME now, for converting a kernel receive stamp (CLOCK_REALTIME) to the
+ * monotonic clock the ECU runs on. Two consecutive clock reads are not one instant: a preemption between
+ * them (tens of ms in a loaded VM) would shift the converted stamp by the preemption, and the next frame's
+ * stamp would then look that much later - a false "too fast" or, worse, a burst whose frames look apart
+ * (a TesterCmd burst 2 ms long once verified two commands). So the monotonic read is bracketed by two
+ * realtime reads; a reading whose brackets are within CLOCK_OFFSET_TIGHT_US is used and kept, and when none
+ * of CLOCK_OFFSET_TRIES readings is tight, the last tight one is used (counted). The offset changes only when
+ * the wall clock is stepped or slewed, which the next tight reading picks up. */
+static int64_t clock_offset_us(frac_sc *sc)
+{
+    int64_t loose = 0;
+    int i;
+    for (i = 0; i < CLOCK_OFFSET_TRIES; ++i) {
+        const int64_t r1 = real_us();
+        const int64_t m = mono_us();
+        const int64_t r2 = real_us();
+        if (r2 >= r1 && r2 - r1 <= CLOCK_OFFSET_TIGHT_US) {
+            sc->clock_offset_us = m - (r1 + (r2 - r1) / 2);
+            sc->clock_offset_valid = 1;
+            return sc->clock_offset_us;
+        }
+        loose = m - r2;
+    }
+    ++sc->counters.rx_clock_offset_loose;
+    return sc->clock_offset_valid ? sc->clock_offset_us : loose;
+}
+
 static int is_link_errno(int e)
 {
     return e == ENETDOWN || e == ENODEV || e == ENXIO || e == ENETUNREACH;
@@ -157,7 +189,7 @@ static void read_ancillary(frac_sc *sc, struct msghdr *msg, int64_t *rx_time_us)
             memcpy(&tv, CMSG_DATA(cm), sizeof tv);
             /* realtime -> monotonic with the offset of this moment (a clock step between the frame's
              * arrival and this read shifts it; documented in docs/ecu.md) */
-            *rx_time_us = (int64_t)tv.tv_sec * 1000000LL + tv.tv_usec + (mono_us() - real_us());
+            *rx_time_us = (int64_t)tv.tv_sec * 1000000LL + tv.tv_usec + clock_offset_us(sc);
             ++sc->counters.rx_kernel_timestamps;
         } else if (cm->cmsg_type == SO_RXQ_OVFL) {
             uint32_t dropped;

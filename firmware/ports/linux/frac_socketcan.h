@@ -30,6 +30,7 @@ typedef enum {
     X(rx_bad_size, "reads of an unexpected size")                         \
     X(rx_queue_dropped, "frames the kernel dropped because the socket queue was full (SO_RXQ_OVFL)") \
     X(rx_kernel_timestamps, "frames stamped with the kernel's receive time (SO_TIMESTAMP)") \
+    X(rx_clock_offset_loose, "stamps converted with the last tight clock offset: no reading was tight") \
     X(tx_frames, "frames written")                                        \
     X(tx_no_buffer, "writes refused with ENOBUFS/EAGAIN (queue full)")    \
     X(tx_down, "writes refused because the interface is down")            \
@@ -59,6 +60,8 @@ typedef struct {
     uint32_t n_filters;
     int rcvbuf;           /**< SO_RCVBUF to request (0: the kernel default) */
     uint32_t ovfl_last;   /**< the socket's cumulative SO_RXQ_OVFL count at the last read */
+    int64_t clock_offset_us;  /**< CLOCK_MONOTONIC - CLOCK_REALTIME of the last tight reading */
+    int clock_offset_valid;   /**< clock_offset_us holds a tight reading */
     frac_sc_counters counters;
 } frac_sc;
 
