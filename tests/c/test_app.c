@@ -1407,6 +1407,337 @@ static void test_random_frames_counted_deterministic_and_bounded(void **state)
            (unsigned)frac_app_get_counters(&g_rig.app)->rx_accepted, (unsigned)frac_app_cycle_counter(&g_rig.app));
 }
 
+/* ------------------------------------------------- issue 11: branch coverage */
+
+/* Every counter saturates at UINT32_MAX and stays there (sticky): a counter that wrapped to 0 would make a
+ * long attack look like none. count() for single events, count_n() for lost_frames (advance - 1 at once). */
+static void test_counters_saturate_at_uint32_max(void **state)
+{
+    rig *r = &g_rig;
+    const frac_app_counters *c;
+    frac_can_frame f;
+    (void)state;
+    rig_init(r);
+    c = frac_app_get_counters(&r->app);
+    r->app.counters.rx_frames = UINT32_MAX - 1u;
+    r->app.counters.unknown_id = UINT32_MAX;
+    f = sensor_frame(0u, 0u, smp(0, 0, 0), false);
+    f.id = 0x123u; /* not in the table */
+    rig_feed(r, &f, r->base);
+    assert_int_equal(c->rx_frames, UINT32_MAX); /* reached */
+    assert_int_equal(c->unknown_id, UINT32_MAX);
+    rig_feed(r, &f, r->base + 10u);
+    assert_int_equal(c->rx_frames, UINT32_MAX); /* and kept */
+    assert_int_equal(c->unknown_id, UINT32_MAX);
+    /* lost_frames: advances of 3 (2 lost each) and 2 (1 lost) */
+    f = sensor_frame(0u, 0u, smp(0, 0, 0), false);
+    rig_feed(r, &f, r->base + 100u);
+    r->app.counters.lost_frames = UINT32_MAX - 3u;
+    f = sensor_frame(0u, 3u, smp(0, 0, 0), false);
+    rig_feed(r, &f, r->base + 1100u);
+    assert_int_equal(c->lost_frames, UINT32_MAX - 1u); /* below the limit: exact */
+    f = sensor_frame(0u, 6u, smp(0, 0, 0), false);
+    rig_feed(r, &f, r->base + 2100u);
+    assert_int_equal(c->lost_frames, UINT32_MAX); /* would have passed it: saturated, not wrapped to 0 */
+    f = sensor_frame(0u, 8u, smp(0, 0, 0), false);
+    rig_feed(r, &f, r->base + 3000u);
+    assert_int_equal(c->lost_frames, UINT32_MAX);
+    assert_int_equal(c->rx_accepted, 4u);
+    assert_int_equal(frac_app_corner_status(&r->app, 0u), FRAC_APP_CORNER_OK);
+}
+
+/* The DBC range of every signal of every corner's decoder: the edges are in range, one LSB beyond either
+ * edge faults the corner at once (OUT_OF_RANGE), before plausibility. */
+static void test_out_of_range_every_corner_and_signal(void **state)
+{
+    static const int16_t k_limit[3] = { 32000, 25000, 25000 }; /* Deflection, DeflectionRate, Velocity */
+    rig *r = &g_rig;
+    uint32_t corner, sig, neg;
+    (void)state;
+    for (corner = 0u; corner < 4u; ++corner) {
+        for (sig = 0u; sig < 3u; ++sig) {
+            for (neg = 0u; neg < 2u; ++neg) {
+                int16_t edge[3] = { 0, 0, 0 };
+                int16_t beyond[3] = { 0, 0, 0 };
+                frac_can_frame f;
+                edge[sig] = (int16_t)(neg ? -k_limit[sig] : k_limit[sig]);
+                beyond[sig] = (int16_t)(neg ? -k_limit[sig] - 1 : k_limit[sig] + 1);
+                rig_init(r);
+                f = sensor_frame(corner, 0u, smp(edge[0], edge[1], edge[2]), false);
+                rig_feed(r, &f, r->base);
+                assert_int_equal(frac_app_corner_status(&r->app, corner), FRAC_APP_CORNER_OK);
+                assert_int_equal(frac_app_get_counters(&r->app)->rx_accepted, 1u);
+                f = sensor_frame(corner, 1u, smp(beyond[0], beyond[1], beyond[2]), false);
+                rig_feed(r, &f, r->base + 1000u);
+                assert_int_equal(frac_app_get_counters(&r->app)->out_of_range, 1u);
+                assert_int_equal(frac_app_corner_status(&r->app, corner), FRAC_APP_CORNER_FAULT);
+                assert_int_equal(frac_app_corner_reason(&r->app, corner), FRAC_APP_FAULT_OUT_OF_RANGE);
+                assert_int_equal(frac_app_get_counters(&r->app)->rx_accepted, 1u);
+                assert_counters_balanced(&r->app);
+            }
+        }
+    }
+}
+
+/* A sensor bit-identical for more than 65535 samples: its still count saturates (a wrap to 0 would skip the
+ * stuck check), and it is still found stuck once another corner is controlled and moves. Movement of a corner
+ * that is not controlled (FAULT, still qualifying) or a step without its frame does not count. */
+static void test_still_count_saturates_and_stuck_still_detected(void **state)
+{
+    rig *r = &g_rig;
+    frac_app_sample s[4];
+    uint32_t k, i;
+    const frac_app_counters *c;
+    (void)state;
+    rig_init(r);
+    c = frac_app_get_counters(&r->app);
+    for (i = 0u; i < 4u; ++i) {
+        s[i] = smp(0, 0, 0);
+    }
+    for (k = 0u; k < (uint32_t)UINT16_MAX + 10u; ++k) { /* FL alone and frozen; FR, RL, RR timed out */
+        rig_cycle(r, s, 0x1u);
+    }
+    assert_int_equal(r->app.corner[0].still_samples, UINT16_MAX);
+    assert_int_equal(frac_app_corner_status(&r->app, 0u), FRAC_APP_CORNER_OK);
+    assert_int_equal(frac_app_corner_status(&r->app, 1u), FRAC_APP_CORNER_FAULT);
+    assert_int_equal(c->stuck, 0u);
+    /* FR comes back moving: while it qualifies its movement does not count; its 10th frame recovers it */
+    for (k = 0u; k < FRAC_APP_RECOVERY_FRAMES; ++k) {
+        s[1] = smp((int16_t)(40 * (int32_t)(k + 1u)), 2000, 0);
+        rig_cycle(r, s, 0x3u);
+        assert_int_equal(r->app.corner[0].stuck_steps, (k + 1u < FRAC_APP_RECOVERY_FRAMES) ? 0u : 1u);
+    }
+    assert_int_equal(frac_app_corner_status(&r->app, 1u), FRAC_APP_CORNER_OK);
+    for (k = 0u; k < FRAC_APP_STUCK_STEPS - 2u; ++k) {
+        s[1] = smp((int16_t)(40 * (int32_t)(k + 1u + FRAC_APP_RECOVERY_FRAMES)), 2000, 0);
+        rig_cycle(r, s, 0x3u);
+    }
+    rig_cycle(r, s, 0x1u); /* FR sends nothing in this step: it did not move in it */
+    assert_int_equal(c->stuck, 0u);
+    assert_int_equal(r->app.corner[0].stuck_steps, FRAC_APP_STUCK_STEPS - 1u);
+    s[1] = smp((int16_t)(s[1].deflection + 40), 2000, 0);
+    rig_cycle(r, s, 0x3u);
+    assert_int_equal(c->stuck, 1u);
+    assert_int_equal(frac_app_corner_status(&r->app, 0u), FRAC_APP_CORNER_FAULT);
+    assert_int_equal(frac_app_corner_reason(&r->app, 0u), FRAC_APP_FAULT_STUCK);
+    assert_int_equal(frac_app_corner_status(&r->app, 1u), FRAC_APP_CORNER_OK);
+}
+
+/* A racing sender that puts a too-fast frame before every genuine one: the genuine frames are accepted (the
+ * message never times out, the bucket rises by only 1 per period) but no new sample is ever used; the held one
+ * ages out after FRAC_APP_SENSOR_TIMEOUT_PERIODS and the corner faults. The last refusal was followed by an
+ * accepted frame, so the reason is TIMEOUT (no usable sample), not the refusal's. */
+static void test_suspect_every_step_degrades_at_the_sample_timeout(void **state)
+{
+    rig *r = &g_rig;
+    const frac_app_counters *c;
+    frac_can_frame f;
+    uint32_t k;
+    (void)state;
+    rig_init(r);
+    c = frac_app_get_counters(&r->app);
+    f = sensor_frame(0u, 0u, smp(0, 0, 0), false);
+    rig_feed(r, &f, r->base + 800u);
+    rig_tick(r);
+    assert_int_equal(frac_app_corner_status(&r->app, 0u), FRAC_APP_CORNER_OK);
+    for (k = 1u; k <= FRAC_APP_SENSOR_TIMEOUT_PERIODS; ++k) {
+        f = sensor_frame(0u, (uint8_t)k, smp(999, 0, 0), false); /* the racer: 300 us after the genuine one */
+        rig_feed(r, &f, r->base + 100u);
+        f = sensor_frame(0u, (uint8_t)k, smp((int16_t)(20 * k), 1000, 0), false); /* genuine, 700 us later */
+        rig_feed(r, &f, r->base + 800u);
+        assert_int_equal(c->rx_accepted, 1u + k);
+        assert_int_equal(r->app.corner[0].sample.deflection, 20 * (int32_t)k);
+        rig_tick(r);
+        assert_int_equal(c->suspect_samples, k);
+        assert_int_equal(r->app.corner[0].used.deflection, 0); /* never a sample of a too-fast pair */
+        if (k < FRAC_APP_SENSOR_TIMEOUT_PERIODS) {
+            assert_int_equal(frac_app_corner_status(&r->app, 0u), FRAC_APP_CORNER_OK);
+        }
+    }
+    /* the held sample is 3200 us old at this step: FAULT, TIMEOUT; the message itself never timed out */
+    assert_int_equal(frac_app_corner_status(&r->app, 0u), FRAC_APP_CORNER_FAULT);
+    assert_int_equal(frac_app_corner_reason(&r->app, 0u), FRAC_APP_FAULT_TIMEOUT);
+    assert_int_equal(c->too_fast, FRAC_APP_SENSOR_TIMEOUT_PERIODS);
+    assert_int_equal(r->app.rx[0].bad_level, FRAC_APP_SENSOR_TIMEOUT_PERIODS); /* +2 -1 per period */
+    assert_true(r->app.rx[0].alive);
+    assert_counters_balanced(&r->app);
+}
+
+/* ModeRequest KEEP (3) changes nothing; a request for the mode already applied is applied and counted but
+ * ramps nothing (a ramp is for a change of law only); a freshness beyond the window is refused
+ * (OUT_OF_WINDOW), the window's edge is accepted. */
+static void test_tester_keep_same_mode_and_window(void **state)
+{
+    rig *r = &g_rig;
+    const frac_secoc_store none = { NULL, NULL };
+    const frac_app_counters *c;
+    frac_app_sample s[4];
+    frac_can_frame cmd;
+    uint32_t k, i, ramps = 0u;
+    (void)state;
+    rig_init(r);
+    c = frac_app_get_counters(&r->app);
+    for (k = 0u; k < 70u; ++k) {
+        for (i = 0u; i < 4u; ++i) {
+            s[i] = cycle_sample(k, i);
+        }
+        rig_cycle(r, s, 0xFu);
+        if (k == 60u) {
+            ramps = c->ramp_steps;
+            assert_true(ramps > 0u); /* the start-up ramps ... */
+        }
+    }
+    assert_int_equal(c->ramp_steps, ramps); /* ... are over */
+    cmd = rig_tester_frame(r, FRAC_CAN_TESTER_CMD_MODE_REQUEST_KEEP_CHOICE, false);
+    rig_feed(r, &cmd, r->base + 50u);
+    assert_int_equal(c->tester_commands, 1u);
+    assert_int_equal(c->mode_changes, 0u);
+    assert_int_equal(r->app.tester.mode_reason, FRAC_APP_MODE_POWER_ON);
+    for (k = 70u; k < 80u; ++k) { /* 10 ms: TesterCmd's minimum gap is 6 ms */
+        for (i = 0u; i < 4u; ++i) {
+            s[i] = cycle_sample(k, i);
+        }
+        rig_cycle(r, s, 0xFu);
+    }
+    cmd = rig_tester_frame(r, FRAC_MODE_FUZZY, false);
+    rig_feed(r, &cmd, r->base + 50u);
+    assert_int_equal(c->tester_commands, 2u);
+    assert_int_equal(c->mode_changes, 1u);
+    assert_int_equal(frac_app_mode(&r->app), FRAC_MODE_FUZZY);
+    assert_int_equal(r->app.tester.mode_reason, FRAC_APP_MODE_TESTER);
+    for (k = 80u; k < 90u; ++k) {
+        for (i = 0u; i < 4u; ++i) {
+            s[i] = cycle_sample(k, i);
+        }
+        rig_cycle(r, s, 0xFu);
+    }
+    assert_int_equal(c->ramp_steps, ramps); /* no ramp: the law did not change */
+    /* the tester jumps ahead: latest + WINDOW + 1 is refused, latest + WINDOW accepted */
+    assert_int_equal(frac_app_tester_freshness(&r->app), 2u);
+    assert_int_equal(frac_secoc_tx_init(&r->tester_tx, &r->tester_key, &k_cfg, none, 2u + FRAC_APP_TESTER_WINDOW),
+                     FRAC_SECOC_OK);
+    cmd = rig_tester_frame(r, FRAC_MODE_PASSIVE, false);
+    rig_feed(r, &cmd, r->base + 50u);
+    assert_int_equal(c->tester_out_of_window, 1u);
+    assert_int_equal(r->app.tester.verdict_held, FRAC_APP_TESTER_OUT_OF_WINDOW);
+    assert_int_equal(frac_app_mode(&r->app), FRAC_MODE_FUZZY);
+    assert_int_equal(r->app.tester.failures, 0u); /* authentic: not a lockout strike */
+    for (k = 90u; k < 100u; ++k) {
+        for (i = 0u; i < 4u; ++i) {
+            s[i] = cycle_sample(k, i);
+        }
+        rig_cycle(r, s, 0xFu);
+    }
+    assert_int_equal(st_verdict(last_tx(r, FRAC_CAN_ECU_STATUS_FRAME_ID)), FRAC_APP_TESTER_OUT_OF_WINDOW);
+    assert_int_equal(frac_secoc_tx_init(&r->tester_tx, &r->tester_key, &k_cfg, none, 1u + FRAC_APP_TESTER_WINDOW),
+                     FRAC_SECOC_OK);
+    cmd = rig_tester_frame(r, FRAC_MODE_PASSIVE, false);
+    rig_feed(r, &cmd, r->base + 50u);
+    assert_int_equal(frac_app_mode(&r->app), FRAC_MODE_PASSIVE);
+    assert_int_equal(frac_app_tester_freshness(&r->app), 2u + FRAC_APP_TESTER_WINDOW);
+    assert_int_equal(c->timeout, 0u);
+    assert_counters_balanced(&r->app);
+}
+
+/* frac_app_security without a slot: no key (the app runs, TesterCmd refused, KeyMissing). A production key
+ * (not flagged development) is loaded and used when allow_development_key is false; only the development
+ * key is refused then (test_init_rejects_bad_arguments_and_keys). */
+static void test_init_without_slot_and_with_a_production_key(void **state)
+{
+    rig *r = &g_rig;
+    frac_secoc_key_slot production = frac_secoc_dev_key; /* same key bytes and KCV, development flag cleared */
+    frac_app_security sec = dev_security();
+    frac_can_frame cmd;
+    uint32_t k;
+    (void)state;
+    production.flags = 0u;
+    sec.key_slot = NULL;
+    rig_init_with(r, &sec);
+    assert_false(r->app.tester.key_ok);
+    cmd = rig_tester_frame(r, FRAC_MODE_PASSIVE, false);
+    rig_feed(r, &cmd, r->base);
+    assert_int_equal(frac_app_get_counters(&r->app)->tester_no_key, 1u);
+    assert_int_equal(frac_app_mode(&r->app), FRAC_MODE_FUZZY);
+    for (k = 0u; k < 10u; ++k) {
+        rig_tick(r);
+    }
+    assert_int_equal(st_key_missing(last_tx(r, FRAC_CAN_ECU_STATUS_FRAME_ID)), 1u);
+
+    sec.key_slot = &production;
+    sec.allow_development_key = false;
+    rig_init_with(r, &sec);
+    assert_true(r->app.tester.key_ok);
+    assert_false(r->app.tester.development_key);
+    cmd = rig_tester_frame(r, FRAC_MODE_PASSIVE, false);
+    rig_feed(r, &cmd, r->base);
+    assert_int_equal(frac_app_get_counters(&r->app)->tester_commands, 1u);
+    assert_int_equal(frac_app_mode(&r->app), FRAC_MODE_PASSIVE);
+    for (k = 0u; k < 10u; ++k) {
+        rig_tick(r);
+    }
+    assert_int_equal(st_key_missing(last_tx(r, FRAC_CAN_ECU_STATUS_FRAME_ID)), 0u);
+    assert_int_equal(st_devkey(last_tx(r, FRAC_CAN_ECU_STATUS_FRAME_ID)), 0u);
+}
+
+/* frac_app_poll: timeout supervision between ticks (a sample exactly the timeout old is not yet timed out);
+ * it never runs a step or sends. */
+static void test_poll_supervises_timeouts_between_ticks(void **state)
+{
+    rig *r = &g_rig;
+    frac_can_frame f;
+    (void)state;
+    rig_init(r);
+    f = sensor_frame(0u, 0u, smp(0, 0, 0), false);
+    rig_feed(r, &f, r->base + 100u);
+    frac_app_poll(&r->app, r->base + 100u + 3u * PERIOD);
+    assert_int_equal(frac_app_get_counters(&r->app)->timeout, 0u);
+    assert_int_equal(frac_app_corner_status(&r->app, 0u), FRAC_APP_CORNER_OK);
+    frac_app_poll(&r->app, r->base + 101u + 3u * PERIOD);
+    assert_int_equal(frac_app_get_counters(&r->app)->timeout, 4u); /* FL and the three never heard of */
+    assert_int_equal(frac_app_corner_status(&r->app, 0u), FRAC_APP_CORNER_FAULT);
+    assert_int_equal(frac_app_corner_reason(&r->app, 0u), FRAC_APP_FAULT_TIMEOUT);
+    assert_int_equal(frac_app_cycle_counter(&r->app), 0u);
+    assert_int_equal(r->port.n_tx, 0u);
+}
+
+/* The accessors: the live values for 0..3; past the end the neutral value (FAULT, NONE, 0 N, 0xFFFFFFFF). */
+static void test_accessors_in_and_out_of_range(void **state)
+{
+    static const uint32_t k_ids[FRAC_APP_RX_MESSAGES] = {
+        FRAC_CAN_SENSOR_FL_FRAME_ID, FRAC_CAN_SENSOR_FR_FRAME_ID, FRAC_CAN_SENSOR_RL_FRAME_ID,
+        FRAC_CAN_SENSOR_RR_FRAME_ID, FRAC_CAN_TESTER_CMD_FRAME_ID, FRAC_CAN_ACTUATOR_CMD_FRAME_ID,
+        FRAC_CAN_ECU_STATUS_FRAME_ID, FRAC_CAN_ECU_RHO_HAT_FRAME_ID, FRAC_CAN_ECU_RHO_HAT_D_FRAME_ID,
+    };
+    static const uint32_t k_bad[3] = { 4u, 5u, UINT32_MAX };
+    rig *r = &g_rig;
+    frac_app_sample s[4];
+    uint32_t k, i, nonzero = 0u;
+    (void)state;
+    rig_init(r);
+    for (k = 0u; k < 40u; ++k) {
+        for (i = 0u; i < 4u; ++i) {
+            s[i] = cycle_sample(k, i);
+        }
+        rig_cycle(r, s, 0x7u); /* RR silent: FAULT, TIMEOUT */
+    }
+    for (i = 0u; i < 4u; ++i) {
+        assert_int_equal(frac_app_corner_force(&r->app, i), last_force(r, i));
+        nonzero += (frac_app_corner_force(&r->app, i) != 0) ? 1u : 0u;
+    }
+    assert_int_equal(nonzero, 3u);
+    assert_int_equal(frac_app_corner_reason(&r->app, 3u), FRAC_APP_FAULT_TIMEOUT);
+    for (k = 0u; k < 3u; ++k) {
+        assert_int_equal(frac_app_corner_status(&r->app, k_bad[k]), FRAC_APP_CORNER_FAULT);
+        assert_int_equal(frac_app_corner_reason(&r->app, k_bad[k]), FRAC_APP_FAULT_NONE);
+        assert_int_equal(frac_app_corner_force(&r->app, k_bad[k]), 0);
+    }
+    for (i = 0u; i < FRAC_APP_RX_MESSAGES; ++i) {
+        assert_int_equal(frac_app_rx_id(i), k_ids[i]);
+    }
+    assert_int_equal(frac_app_rx_id(FRAC_APP_RX_MESSAGES), UINT32_MAX);
+    assert_int_equal(frac_app_rx_id(UINT32_MAX), UINT32_MAX);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -1433,6 +1764,14 @@ int main(void)
         cmocka_unit_test(test_clock_wrap),
         cmocka_unit_test(test_tx_failure_counted),
         cmocka_unit_test(test_random_frames_counted_deterministic_and_bounded),
+        cmocka_unit_test(test_counters_saturate_at_uint32_max),
+        cmocka_unit_test(test_out_of_range_every_corner_and_signal),
+        cmocka_unit_test(test_still_count_saturates_and_stuck_still_detected),
+        cmocka_unit_test(test_suspect_every_step_degrades_at_the_sample_timeout),
+        cmocka_unit_test(test_tester_keep_same_mode_and_window),
+        cmocka_unit_test(test_init_without_slot_and_with_a_production_key),
+        cmocka_unit_test(test_poll_supervises_timeouts_between_ticks),
+        cmocka_unit_test(test_accessors_in_and_out_of_range),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }
