@@ -132,8 +132,8 @@ typedef enum {
 struct rx_check;
 /* Effect of a frame that passed the table's checks; returns true if accepted (counts its own rejections). */
 typedef bool (*rx_handler)(frac_app *app, const struct rx_check *chk, const uint8_t *payload, uint32_t now_us);
-/* Generated-codec unpack of one sensor message into the common layout. */
-typedef bool (*sensor_decoder)(const uint8_t *payload, size_t len, sensor_frame *out);
+/* Generated-codec unpack of one sensor message into the common layout; returns the unpack's status (0 = ok). */
+typedef int (*sensor_decoder)(const uint8_t *payload, size_t len, sensor_frame *out);
 
 typedef struct rx_check {
     uint16_t id;             /* 11-bit CAN ID */
@@ -154,13 +154,13 @@ typedef struct rx_check {
 static bool on_sensor(frac_app *app, const rx_check *chk, const uint8_t *payload, uint32_t now_us);
 static bool on_tester(frac_app *app, const rx_check *chk, const uint8_t *payload, uint32_t now_us);
 
+/* Branch-free apart from the range checks: on an unpack error *out holds zeroes and the caller (on_sensor,
+ * the one place that checks the status) rejects the frame before reading *out. */
 #define DEFINE_SENSOR_DECODER(name, msg)                                                     \
-    static bool name(const uint8_t *payload, size_t len, sensor_frame *out)                  \
+    static int name(const uint8_t *payload, size_t len, sensor_frame *out)                   \
     {                                                                                        \
-        struct frac_can_##msg##_t m;                                                         \
-        if (frac_can_##msg##_unpack(&m, payload, len) != 0) {                                \
-            return false;                                                                    \
-        }                                                                                    \
+        struct frac_can_##msg##_t m = { 0 };                                                 \
+        const int status = frac_can_##msg##_unpack(&m, payload, len);                        \
         out->fault = (m.sensor_fault != 0u);                                                 \
         out->in_range = frac_can_##msg##_deflection_is_in_range(m.deflection) &&             \
                         frac_can_##msg##_deflection_rate_is_in_range(m.deflection_rate) &&   \
@@ -168,7 +168,7 @@ static bool on_tester(frac_app *app, const rx_check *chk, const uint8_t *payload
         out->sample.deflection = m.deflection;                                               \
         out->sample.deflection_rate = m.deflection_rate;                                     \
         out->sample.velocity = m.velocity;                                                   \
-        return true;                                                                         \
+        return status;                                                                       \
     }
 
 DEFINE_SENSOR_DECODER(decode_sensor_fl, sensor_fl)
@@ -420,7 +420,7 @@ static bool on_sensor(frac_app *app, const rx_check *chk, const uint8_t *payload
     sensor_frame sf;
     bool still;
 
-    if (!chk->decode(payload, chk->len, &sf)) {
+    if (chk->decode(payload, chk->len, &sf) != 0) {
         reject(app, chk, &app->counters.wrong_length, FRAC_APP_E2E_ERROR, FRAC_APP_TESTER_NONE,
                FRAC_APP_FAULT_BAD_FRAMES); /* unreachable: length checked before */
         return false;
@@ -590,9 +590,16 @@ static void transmit(frac_app *app, uint32_t id, const uint8_t *payload, uint8_t
     }
 }
 
-/* Seal with CRC (counter already packed), advance the counter, send. */
-static void seal_and_send(frac_app *app, uint32_t id, uint8_t *payload, uint8_t len, uint8_t *counter)
+/*
+ * A generated pack's result `packed`: if it filled the whole frame, seal it with the CRC (counter already
+ * packed), advance the counter, send. A pack into a buffer of exactly the frame length cannot fail; if it ever
+ * did (a changed generator), nothing is sent rather than a partly packed buffer, and the counter is kept.
+ */
+static void send_packed(frac_app *app, uint32_t id, int packed, uint8_t *payload, uint8_t len, uint8_t *counter)
 {
+    if (packed != (int)len) {
+        return;
+    }
     (void)frac_e2e_seal((uint16_t)id, payload, len);
     *counter = frac_e2e_counter_next(*counter);
     transmit(app, id, payload, len);
@@ -602,15 +609,15 @@ static void send_actuator_cmd(frac_app *app)
 {
     struct frac_can_actuator_cmd_t m;
     uint8_t buf[FRAC_CAN_ACTUATOR_CMD_LENGTH];
+    int packed;
     (void)frac_can_actuator_cmd_init(&m);
     m.counter = app->tx_counter[TX_ACTUATOR];
     m.force_fl = app->corner[0].out.force;
     m.force_fr = app->corner[1].out.force;
     m.force_rl = app->corner[2].out.force;
     m.force_rr = app->corner[3].out.force;
-    if (frac_can_actuator_cmd_pack(buf, &m, sizeof buf) == (int)sizeof buf) {
-        seal_and_send(app, FRAC_CAN_ACTUATOR_CMD_FRAME_ID, buf, (uint8_t)sizeof buf, &app->tx_counter[TX_ACTUATOR]);
-    }
+    packed = frac_can_actuator_cmd_pack(buf, &m, sizeof buf);
+    send_packed(app, FRAC_CAN_ACTUATOR_CMD_FRAME_ID, packed, buf, (uint8_t)sizeof buf, &app->tx_counter[TX_ACTUATOR]);
 }
 
 static uint8_t bit_of(uint8_t bits, uint32_t i)
@@ -624,6 +631,7 @@ static void send_ecu_status(frac_app *app)
     const frac_app_corner *c = app->corner;
     struct frac_can_ecu_status_t st;
     uint8_t buf[FRAC_CAN_ECU_STATUS_LENGTH];
+    int packed;
 
     (void)frac_can_ecu_status_init(&st);
     st.counter = app->tx_counter[TX_STATUS];
@@ -657,9 +665,8 @@ static void send_ecu_status(frac_app *app)
     st.freshness_latest = (uint32_t)(frac_app_tester_freshness(app) & 0xFFFFFFu);
     st.tester_lockout = app->tester.locked_out ? (uint8_t)1u : (uint8_t)0u;
     st.key_missing = app->tester.key_ok ? (uint8_t)0u : (uint8_t)1u;
-    if (frac_can_ecu_status_pack(buf, &st, sizeof buf) == (int)sizeof buf) {
-        seal_and_send(app, FRAC_CAN_ECU_STATUS_FRAME_ID, buf, (uint8_t)sizeof buf, &app->tx_counter[TX_STATUS]);
-    }
+    packed = frac_can_ecu_status_pack(buf, &st, sizeof buf);
+    send_packed(app, FRAC_CAN_ECU_STATUS_FRAME_ID, packed, buf, (uint8_t)sizeof buf, &app->tx_counter[TX_STATUS]);
 }
 
 static void send_status_frames(frac_app *app)
@@ -667,6 +674,7 @@ static void send_status_frames(frac_app *app)
     struct frac_can_ecu_rho_hat_t rho;
     struct frac_can_ecu_rho_hat_d_t rhod;
     uint8_t buf[FRAC_CAN_ECU_RHO_HAT_LENGTH];
+    int packed;
     uint32_t i;
 
     send_ecu_status(app);
@@ -677,9 +685,8 @@ static void send_status_frames(frac_app *app)
     rho.rho_hat_fr = app->rho_hat_raw[1];
     rho.rho_hat_rl = app->rho_hat_raw[2];
     rho.rho_hat_rr = app->rho_hat_raw[3];
-    if (frac_can_ecu_rho_hat_pack(buf, &rho, sizeof buf) == (int)sizeof buf) {
-        seal_and_send(app, FRAC_CAN_ECU_RHO_HAT_FRAME_ID, buf, (uint8_t)sizeof buf, &app->tx_counter[TX_RHO]);
-    }
+    packed = frac_can_ecu_rho_hat_pack(buf, &rho, sizeof buf);
+    send_packed(app, FRAC_CAN_ECU_RHO_HAT_FRAME_ID, packed, buf, (uint8_t)sizeof buf, &app->tx_counter[TX_RHO]);
 
     (void)frac_can_ecu_rho_hat_d_init(&rhod);
     rhod.counter = app->tx_counter[TX_RHO_D];
@@ -687,9 +694,8 @@ static void send_status_frames(frac_app *app)
     rhod.rho_hat_dfr = app->rho_hat_d_raw[1];
     rhod.rho_hat_drl = app->rho_hat_d_raw[2];
     rhod.rho_hat_drr = app->rho_hat_d_raw[3];
-    if (frac_can_ecu_rho_hat_d_pack(buf, &rhod, sizeof buf) == (int)sizeof buf) {
-        seal_and_send(app, FRAC_CAN_ECU_RHO_HAT_D_FRAME_ID, buf, (uint8_t)sizeof buf, &app->tx_counter[TX_RHO_D]);
-    }
+    packed = frac_can_ecu_rho_hat_d_pack(buf, &rhod, sizeof buf);
+    send_packed(app, FRAC_CAN_ECU_RHO_HAT_D_FRAME_ID, packed, buf, (uint8_t)sizeof buf, &app->tx_counter[TX_RHO_D]);
 
     app->held_fault_bits = 0u;
     app->held_sat_bits = 0u;
