@@ -9,7 +9,10 @@
  * adaptation; passive mode; the +-4000 N clamp with its flag; three control
  * steps checked by hand and against the float reference; extreme raw inputs
  * for many steps -> bounded output, documented flags, states in range, no UB
- * (this file also runs under FRAC_SANITIZE=ON).
+ * (this file also runs under FRAC_SANITIZE=ON). Issue 11: every condition of frac_params_check at
+ * its bound; rho_hat's projection at 0 and rho_hat_max, S's clamp at S_max, the leakage, the damping
+ * split with f_c = 0 and > 0, and each in-law saturation a checked calibration can reach, with its
+ * value and flag.
  */
 #include <stdarg.h>
 #include <stddef.h>
@@ -773,6 +776,425 @@ static void test_int32_extreme_inputs_saturate_with_flags(void **state)
     assert_true((frac_controller_status(&c) & FRAC_STATUS_SATURATED) != 0u);
 }
 
+/* ---- parameter checks, projections and in-law saturations (issue 11) ------- */
+
+/*
+ * frac_params_check, one condition at a time (docs/fixed-point.md "Parameters"): each field is
+ * set to the first value outside its constraint (refused) and to the nearest value inside it
+ * (accepted), the rest being the default calibration. Removing any one condition, moving its
+ * bound by one LSB or making it strict/non-strict fails one of the two.
+ */
+#define REFUSE(field, value)                                                       \
+    do {                                                                          \
+        frac_params bad_ = frac_default_params;                                  \
+        bad_.field = (value);                                                     \
+        if (frac_params_check(&bad_) != FRAC_LAW_STATUS_BAD_PARAMS) {             \
+            fail_msg("params_check accepted " #field " = %lld", (long long)(value)); \
+        }                                                                         \
+    } while (0)
+#define ACCEPT(field, value)                                                       \
+    do {                                                                          \
+        frac_params ok_ = frac_default_params;                                   \
+        ok_.field = (value);                                                      \
+        if (frac_params_check(&ok_) != FRAC_STATUS_OK) {                          \
+            fail_msg("params_check refused " #field " = %lld", (long long)(value)); \
+        }                                                                         \
+    } while (0)
+
+static void test_params_check_each_condition_at_its_bound(void **state)
+{
+    const int32_t f_max = FRAC_FORCE_RAW_MAX * 65536;
+    const int64_t eps_p_one = (int64_t)1 << FRAC_F_M;
+    uint32_t i;
+    (void)state;
+    assert_int_equal(frac_params_check(NULL), FRAC_LAW_STATUS_BAD_PARAMS);
+    assert_int_equal(frac_params_check(&frac_default_params), FRAC_STATUS_OK);
+    assert_int_equal(frac_params_check(&frac_paper_params), FRAC_STATUS_OK);
+    REFUSE(version, FRAC_PARAMS_VERSION - 1u);
+    REFUSE(version, FRAC_PARAMS_VERSION + 1u);
+    REFUSE(fam_lambda, NULL);
+    REFUSE(fam_kd, NULL);
+    /* > 0 */
+    REFUSE(beta, 0);
+    ACCEPT(beta, 1);
+    REFUSE(tau, 0);
+    ACCEPT(tau, 1);
+    REFUSE(inv_tau, 0);
+    ACCEPT(inv_tau, 1);
+    REFUSE(sf1, 0);
+    ACCEPT(sf1, 1);
+    REFUSE(eps_d, 0);
+    ACCEPT(eps_d, 1);
+    REFUSE(inv_eps_d, 0);
+    ACCEPT(inv_eps_d, 1);
+    REFUSE(inv_eps_p, 0);
+    ACCEPT(inv_eps_p, 1);
+    REFUSE(period, 0);
+    ACCEPT(period, 1);
+    REFUSE(gamma, 0);
+    ACCEPT(gamma, 1);
+    REFUSE(s_max, 0);
+    ACCEPT(s_max, 1);
+    /* >= 0 */
+    REFUSE(beta_c, -1);
+    ACCEPT(beta_c, 0); /* f_c = 0: no split */
+    REFUSE(t_alpha1, -1);
+    ACCEPT(t_alpha1, 0);
+    REFUSE(t_leak, -1);
+    ACCEPT(t_leak, 0);
+    REFUSE(psi2_over_gamma, -1);
+    ACCEPT(psi2_over_gamma, 0);
+    REFUSE(b1, -1);
+    ACCEPT(b1, 0);
+    REFUSE(constant_lambda, -1);
+    ACCEPT(constant_lambda, 0);
+    REFUSE(constant_kd, -1);
+    ACCEPT(constant_kd, 0);
+    /* 0 <= rho_hat(0) <= rho_hat_max (default: rho_hat(0) = 0, rho_hat_max = 25) */
+    REFUSE(rho_hat_initial, -1);
+    ACCEPT(rho_hat_initial, frac_default_params.rho_hat_max);
+    REFUSE(rho_hat_initial, frac_default_params.rho_hat_max + 1);
+    ACCEPT(rho_hat_max, 0);
+    REFUSE(rho_hat_max, -1);
+    /* F_max: whole newtons in (0, FRAC_FORCE_RAW_MAX] */
+    REFUSE(force_limit, 0);
+    REFUSE(force_limit, -65536);
+    ACCEPT(force_limit, 65536);
+    ACCEPT(force_limit, f_max);
+    REFUSE(force_limit, f_max + 65536);
+    REFUSE(force_limit, 65536 + 1);      /* fractional newtons: each bit of the low half */
+    REFUSE(force_limit, 65536 + 0x8000);
+    REFUSE(force_limit, 2 * 65536 - 1);
+    /* eps_p in (0, 1) with 49 fraction bits */
+    REFUSE(eps_p, 0);
+    ACCEPT(eps_p, 1);
+    ACCEPT(eps_p, eps_p_one - 1);
+    REFUSE(eps_p, eps_p_one);
+    /* per corner, every corner: K0, C0, C0_hi >= 0, M0 > 0 */
+    for (i = 0u; i < FRAC_N_CORNERS; i++) {
+        REFUSE(k0[i], -1);
+        ACCEPT(k0[i], 0);
+        REFUSE(c0[i], -1);
+        ACCEPT(c0[i], 0);
+        REFUSE(c0_hi[i], -1);
+        ACCEPT(c0_hi[i], 0);
+        REFUSE(m0[i], 0);
+        ACCEPT(m0[i], 1);
+    }
+}
+
+#undef REFUSE
+#undef ACCEPT
+
+/* One step of one corner; returns the status flags this step raised. */
+static frac_status_t corner_once(frac_corner *c, const frac_params *p, frac_mode_t mode, int32_t delta,
+                                 int32_t delta_dot, int32_t velocity, frac_corner_output *out)
+{
+    frac_corner_input in;
+    in.delta = delta;
+    in.delta_dot = delta_dot;
+    in.velocity = velocity;
+    c->status = FRAC_STATUS_OK;
+    frac_corner_step(c, p, mode, &in, out);
+    return c->status;
+}
+
+/* corner->index selects K0, C0, M0; an index outside 0..3 (init or a corrupted state) means corner 0. */
+static void test_corner_index_out_of_range_selects_corner_0(void **state)
+{
+    const frac_corner_input in = frac_input_from_raw(2000, 1000, 500);
+    frac_corner c0;
+    frac_corner c3;
+    frac_corner bad;
+    frac_corner_output o0;
+    frac_corner_output o3;
+    frac_corner_output ob;
+    (void)state;
+    frac_corner_init(&bad, &frac_default_params, FRAC_N_CORNERS);
+    assert_int_equal(bad.index, 0u);
+    frac_corner_init(&bad, &frac_default_params, 255u);
+    assert_int_equal(bad.index, 0u);
+    frac_corner_init(&c3, &frac_default_params, 3u);
+    assert_int_equal(c3.index, 3u);
+    frac_corner_init(&c0, &frac_default_params, 0u);
+    bad.index = 9u; /* as if the state were overwritten */
+    frac_corner_step(&c0, &frac_default_params, FRAC_MODE_FUZZY, &in, &o0);
+    frac_corner_step(&c3, &frac_default_params, FRAC_MODE_FUZZY, &in, &o3);
+    frac_corner_step(&bad, &frac_default_params, FRAC_MODE_FUZZY, &in, &ob);
+    assert_int_equal(ob.force, o0.force);
+    assert_int_equal(bad.force_unsat, c0.force_unsat);
+    assert_true(o3.force != o0.force); /* M0 and C0 differ front/rear: the index matters */
+    assert_int_equal(bad.status, FRAC_STATUS_OK);
+}
+
+/* With refused params the adaptation resets to rho_hat = 0 and clearing the status keeps BAD_PARAMS. */
+static void test_refused_params_reset_and_clear_keep_bad_params(void **state)
+{
+    frac_controller c;
+    uint32_t i;
+    (void)state;
+    assert_int_equal(frac_controller_init(&c, NULL), FRAC_LAW_STATUS_BAD_PARAMS);
+    for (i = 0u; i < FRAC_N_CORNERS; i++) {
+        c.corner[i].rho_hat = 12345;
+        c.corner[i].s_int = 678;
+        c.corner[i].status = FRAC_LAW_STATUS_S_LIMITED;
+    }
+    frac_controller_reset_adaptation(&c);
+    for (i = 0u; i < FRAC_N_CORNERS; i++) {
+        assert_int_equal(c.corner[i].rho_hat, 0);
+        assert_int_equal(c.corner[i].s_int, 0);
+    }
+    frac_controller_clear_status(&c);
+    assert_int_equal(frac_controller_status(&c), FRAC_LAW_STATUS_BAD_PARAMS);
+}
+
+/* Leakage (docs/control-law.md section 3): rho_hat <- rho_hat - T l rho_hat, rounded half up to Q6.26
+ * (T l in Q-4.36). Zero input: n = 0, so no growth and no force; rho_hat decays exactly. */
+static void test_leakage_decays_rho_hat_exactly(void **state)
+{
+    frac_params p = frac_paper_params;
+    frac_corner c;
+    frac_corner_output out;
+    int64_t ref;
+    int k;
+    (void)state;
+    p.t_leak = (int32_t)1 << 30; /* T l = 1/64 */
+    p.rho_hat_initial = 10 << 26;
+    assert_int_equal(frac_params_check(&p), FRAC_STATUS_OK);
+    frac_corner_init(&c, &p, 0u);
+    ref = p.rho_hat_initial;
+    for (k = 0; k < 300; k++) {
+        assert_int_equal(corner_once(&c, &p, FRAC_MODE_CONSTANT_GAINS, 0, 0, 0, &out), FRAC_STATUS_OK);
+        ref -= (p.t_leak * ref + ((int64_t)1 << 35)) >> 36; /* ref >= 0: the shift is a floor */
+        assert_int_equal(c.rho_hat, (int32_t)ref);
+        assert_int_equal(out.force, 0);
+    }
+    assert_true(ref < (10 << 26) / 100); /* (63/64)^300 = 0.87 % */
+    /* the leakage is part of the adaptation: frozen in passive mode */
+    c.rho_hat = 10 << 26;
+    (void)corner_once(&c, &p, FRAC_MODE_PASSIVE, 0, 0, 0, &out);
+    assert_int_equal(c.rho_hat, 10 << 26);
+    /* l = 0 (the paper's law): rho_hat stays */
+    p.t_leak = 0;
+    (void)corner_once(&c, &p, FRAC_MODE_CONSTANT_GAINS, 0, 0, 0, &out);
+    assert_int_equal(c.rho_hat, 10 << 26);
+}
+
+/* The projection keeps rho_hat in [0, rho_hat_max]: a negative state (never produced by the law,
+ * only by a state written from outside) goes back to 0 without a flag; above rho_hat_max it goes
+ * to rho_hat_max with FRAC_LAW_STATUS_RHO_LIMITED. */
+static void test_rho_hat_projection_at_both_bounds(void **state)
+{
+    const frac_corner_input in = frac_input_from_raw(2000, 1000, 500); /* FL of k_raw_hand: n |sigma| > eps_p */
+    frac_params p = frac_paper_params;
+    frac_corner c;
+    frac_corner_output out;
+    int32_t inc;
+    (void)state;
+    frac_corner_init(&c, &p, 0u);
+    c.rho_hat = -1;
+    assert_int_equal(corner_once(&c, &p, FRAC_MODE_CONSTANT_GAINS, 0, 0, 0, &out), FRAC_STATUS_OK);
+    assert_int_equal(c.rho_hat, 0);
+    c.rho_hat = INT32_MIN;
+    assert_int_equal(corner_once(&c, &p, FRAC_MODE_FUZZY, 0, 0, 0, &out), FRAC_STATUS_OK);
+    assert_int_equal(c.rho_hat, 0);
+    /* the growth of one step from 0 */
+    frac_corner_init(&c, &p, 0u);
+    assert_int_equal(corner_once(&c, &p, FRAC_MODE_FUZZY, in.delta, in.delta_dot, in.velocity, &out), FRAC_STATUS_OK);
+    inc = c.rho_hat;
+    assert_true(inc > 0);
+    /* ending exactly at rho_hat_max: no projection, no flag */
+    frac_corner_init(&c, &p, 0u);
+    c.rho_hat = p.rho_hat_max - inc;
+    assert_int_equal(corner_once(&c, &p, FRAC_MODE_FUZZY, in.delta, in.delta_dot, in.velocity, &out), FRAC_STATUS_OK);
+    assert_int_equal(c.rho_hat, p.rho_hat_max);
+    /* one LSB beyond: projected, flagged */
+    frac_corner_init(&c, &p, 0u);
+    c.rho_hat = p.rho_hat_max - inc + 1;
+    assert_int_equal(corner_once(&c, &p, FRAC_MODE_FUZZY, in.delta, in.delta_dot, in.velocity, &out),
+                     FRAC_LAW_STATUS_RHO_LIMITED);
+    assert_int_equal(c.rho_hat, p.rho_hat_max);
+    /* rho_hat_max = 32 - LSB (the top of Q6.26): rho_hat + T alpha1 w saturates first, then stays at
+     * the bound, FRAC_STATUS_SATURATED set and no projection needed */
+    p.rho_hat_max = INT32_MAX;
+    assert_int_equal(frac_params_check(&p), FRAC_STATUS_OK);
+    frac_corner_init(&c, &p, 0u);
+    c.rho_hat = INT32_MAX - inc + 1;
+    assert_int_equal(corner_once(&c, &p, FRAC_MODE_FUZZY, in.delta, in.delta_dot, in.velocity, &out),
+                     FRAC_STATUS_SATURATED);
+    assert_int_equal(c.rho_hat, INT32_MAX);
+    /* T alpha1 at the top of Q-4.36 (1/32) and w = n |sigma| > 1024: the increment T alpha1 w itself
+     * leaves Q6.26 and saturates; the projection then acts. x_tilde = -tau q = 1.2 m (q = -4 m/s),
+     * lambda = 20 1/s: sigma = 24 m/s; delta_dot = -15 m/s: xr_ddot = 50 m/s^2, n = 52.2, w = 1253. */
+    p = frac_paper_params;
+    p.t_alpha1 = INT32_MAX;
+    p.constant_lambda = 20 << 24;
+    frac_corner_init(&c, &p, 0u);
+    c.q = INT32_MIN;
+    assert_int_equal(corner_once(&c, &p, FRAC_MODE_CONSTANT_GAINS, 0, -15 * (1 << 27), INT32_MIN / 4, &out),
+                     FRAC_STATUS_SATURATED | FRAC_LAW_STATUS_RHO_LIMITED | FRAC_LAW_STATUS_FORCE_LIMITED);
+    assert_true(c.sigma > 23 * (1 << 26));
+    assert_int_equal(c.rho_hat, p.rho_hat_max);
+}
+
+/* S <- min(S + T |sigma|, S_max) (eq. 13): T |sigma| rounded half up to Q6.26; reaching S_max sets
+ * FRAC_LAW_STATUS_S_LIMITED; with S_max at the top of Q6.26 the sum saturates first. */
+static void test_s_clamp_at_s_max(void **state)
+{
+    const frac_corner_input in = frac_input_from_raw(2000, 1000, 500);
+    frac_params p = frac_paper_params;
+    frac_corner c;
+    frac_corner_output out;
+    int32_t inc;
+    int64_t ref;
+    (void)state;
+    frac_corner_init(&c, &p, 0u);
+    assert_int_equal(corner_once(&c, &p, FRAC_MODE_FUZZY, in.delta, in.delta_dot, in.velocity, &out), FRAC_STATUS_OK);
+    inc = c.s_int;
+    ref = ((int64_t)p.period * (c.sigma < 0 ? -(int64_t)c.sigma : c.sigma) + ((int64_t)1 << 35)) >> 36;
+    assert_int_equal(inc, (int32_t)ref);
+    assert_true(inc > 1000);
+    frac_corner_init(&c, &p, 0u);
+    c.s_int = p.s_max - inc - 1;
+    assert_int_equal(corner_once(&c, &p, FRAC_MODE_FUZZY, in.delta, in.delta_dot, in.velocity, &out), FRAC_STATUS_OK);
+    assert_int_equal(c.s_int, p.s_max - 1);
+    frac_corner_init(&c, &p, 0u);
+    c.s_int = p.s_max - inc;
+    assert_int_equal(corner_once(&c, &p, FRAC_MODE_FUZZY, in.delta, in.delta_dot, in.velocity, &out),
+                     FRAC_LAW_STATUS_S_LIMITED);
+    assert_int_equal(c.s_int, p.s_max);
+    frac_corner_init(&c, &p, 0u);
+    c.s_int = p.s_max - inc + 1;
+    assert_int_equal(corner_once(&c, &p, FRAC_MODE_FUZZY, in.delta, in.delta_dot, in.velocity, &out),
+                     FRAC_LAW_STATUS_S_LIMITED);
+    assert_int_equal(c.s_int, p.s_max);
+    /* S_max = 32 m - LSB */
+    p.s_max = INT32_MAX;
+    assert_int_equal(frac_params_check(&p), FRAC_STATUS_OK);
+    frac_corner_init(&c, &p, 0u);
+    c.s_int = INT32_MAX - 1;
+    assert_int_equal(corner_once(&c, &p, FRAC_MODE_FUZZY, in.delta, in.delta_dot, in.velocity, &out),
+                     FRAC_STATUS_SATURATED | FRAC_LAW_STATUS_S_LIMITED);
+    assert_int_equal(c.s_int, INT32_MAX);
+}
+
+/* delta + x_tilde (Q4.28) leaves its format: clamped to -8 m, so xd_dot = 8 m / tau exactly, flagged.
+ * tau = 2 s and q = 4 m/s - LSB give x_tilde = -(8 m - LSB) without saturation; delta = -1 m. */
+static void test_delta_plus_x_tilde_saturates_with_flag(void **state)
+{
+    frac_params p = frac_paper_params;
+    frac_corner c;
+    frac_corner_output out;
+    (void)state;
+    p.tau = 2 << 28;
+    p.inv_tau = 1 << 23;   /* 0.5 1/s */
+    p.constant_lambda = 0; /* sigma = x_tilde_dot stays inside Q6.26 */
+    assert_int_equal(frac_params_check(&p), FRAC_STATUS_OK);
+    frac_corner_init(&c, &p, 0u);
+    c.q = INT32_MAX;
+    assert_int_equal(corner_once(&c, &p, FRAC_MODE_CONSTANT_GAINS, INT32_MIN, 0, 0, &out),
+                     FRAC_STATUS_SATURATED | FRAC_LAW_STATUS_FORCE_LIMITED);
+    assert_int_equal(c.x_tilde, INT32_MIN + 1);  /* itself in range */
+    assert_int_equal(c.x_tilde_dot, 1 << 29);    /* xd_dot = -(-8 m) * 0.5 1/s = 4 m/s, v = 0 */
+    assert_int_equal(out.force, -p.force_limit);
+}
+
+/* The damping split (docs/control-law.md section 3): b = LPF_fc(delta_dot), b += beta_c (delta_dot - b)
+ * rounded half up to Q5.27; b = 0 for ever with f_c = 0 (beta_c = 0), where C0 then has no effect. */
+static void test_damping_split_filter_and_f_c_zero(void **state)
+{
+    const frac_corner_input in = frac_input_from_raw(2000, 1000, 500);
+    frac_params p = frac_default_params;
+    frac_params p2;
+    frac_corner c;
+    frac_corner c2;
+    frac_corner_output out;
+    frac_corner_output out2;
+    int64_t b_ref = 0;
+    int k;
+    int differ = 0;
+    (void)state;
+    frac_corner_init(&c, &p, 0u);
+    for (k = 0; k < 50; k++) {
+        (void)corner_once(&c, &p, FRAC_MODE_FUZZY, in.delta, in.delta_dot, in.velocity, &out);
+        b_ref += ((int64_t)p.beta_c * ((int64_t)in.delta_dot - b_ref) + ((int64_t)1 << 30)) >> 31;
+        assert_int_equal(c.b, (int32_t)b_ref);
+    }
+    assert_true(c.b > in.delta_dot / 2);
+    /* f_c > 0: C0 acts on b (from the second step on) */
+    p2 = p;
+    p2.c0[0] = 2 * p.c0[0];
+    frac_corner_init(&c, &p, 0u);
+    frac_corner_init(&c2, &p2, 0u);
+    for (k = 0; k < 5; k++) {
+        (void)corner_once(&c, &p, FRAC_MODE_FUZZY, in.delta, in.delta_dot, in.velocity, &out);
+        (void)corner_once(&c2, &p2, FRAC_MODE_FUZZY, in.delta, in.delta_dot, in.velocity, &out2);
+        differ |= (out.force != out2.force);
+    }
+    assert_true(differ);
+    /* f_c = 0: b stays 0 in every mode and C0 has no effect */
+    p.beta_c = 0;
+    p2.beta_c = 0;
+    frac_corner_init(&c, &p, 0u);
+    frac_corner_init(&c2, &p2, 0u);
+    for (k = 0; k < 50; k++) {
+        const frac_mode_t mode = (k < 25) ? FRAC_MODE_FUZZY : FRAC_MODE_PASSIVE;
+        (void)corner_once(&c, &p, mode, in.delta, in.delta_dot, in.velocity, &out);
+        (void)corner_once(&c2, &p2, mode, in.delta, in.delta_dot, in.velocity, &out2);
+        assert_int_equal(c.b, 0);
+        assert_int_equal(out.force, out2.force);
+        assert_int_equal(c.force_unsat, c2.force_unsat);
+    }
+}
+
+/* delta_dot - b (Q5.27) leaves its format when b sits at the other end of the int32 input range:
+ * clamped to 16 m/s - LSB and flagged, so b moves up by beta_c (16 m/s) (not down, as a wrap would). */
+static void test_damping_split_difference_saturates_with_flag(void **state)
+{
+    frac_params p = frac_paper_params;
+    frac_corner c;
+    frac_corner_output out;
+    (void)state;
+    p.beta_c = 1 << 30; /* 0.5 */
+    frac_corner_init(&c, &p, 0u);
+    c.b = INT32_MIN;
+    assert_true((corner_once(&c, &p, FRAC_MODE_CONSTANT_GAINS, 0, INT32_MAX, 0, &out) & FRAC_STATUS_SATURATED) != 0u);
+    /* b + round(2^30 (2^31 - 1) / 2^31) = INT32_MIN + 2^30 (2^30 - 1/2 rounds up) */
+    assert_int_equal(c.b, INT32_MIN + (1 << 30));
+    /* the same step with b = 0 raises no arithmetic flag */
+    frac_corner_init(&c, &p, 0u);
+    assert_true((corner_once(&c, &p, FRAC_MODE_CONSTANT_GAINS, 0, INT32_MAX, 0, &out) & FRAC_STATUS_SATURATED) == 0u);
+    assert_int_equal(c.b, (1 << 30)); /* round((2^31 - 1) / 2) = 2^30 */
+}
+
+/* r += beta (delta - r): with beta >= 3/4 the rounding of the increment can carry r past the top of
+ * Q1.31 (delta - r = 1 LSB -> increment 2 LSB): clamped, flagged. With delta - r = 2 m the increment
+ * itself (beta (delta - r) >= 1 m) leaves Q1.31 and saturates. */
+static void test_reference_filter_r_saturates_with_flag(void **state)
+{
+    frac_params p = frac_paper_params;
+    frac_corner c;
+    frac_corner_output out;
+    (void)state;
+    p.beta = 1717986918; /* 0.8 */
+    assert_int_equal(frac_params_check(&p), FRAC_STATUS_OK);
+    frac_corner_init(&c, &p, 0u);
+    c.r = INT32_MAX - 1;
+    assert_true((corner_once(&c, &p, FRAC_MODE_CONSTANT_GAINS, INT32_MAX, 0, 0, &out) & FRAC_STATUS_SATURATED) != 0u);
+    assert_int_equal(c.r, INT32_MAX);
+    /* one LSB lower, no carry past the top: r + 2 LSB, no flag from the filter */
+    frac_corner_init(&c, &p, 0u);
+    c.r = INT32_MAX - 2;
+    assert_true((corner_once(&c, &p, FRAC_MODE_CONSTANT_GAINS, INT32_MAX - 1, 0, 0, &out) & FRAC_STATUS_SATURATED) ==
+                0u);
+    assert_int_equal(c.r, INT32_MAX);
+    /* r = -1 m, delta = 1 m - LSB: (delta - r) / 2 saturates to 2 m - LSB, beta times it to 1 m - LSB */
+    frac_corner_init(&c, &p, 0u);
+    c.r = INT32_MIN;
+    assert_true((corner_once(&c, &p, FRAC_MODE_CONSTANT_GAINS, INT32_MAX, 0, 0, &out) & FRAC_STATUS_SATURATED) != 0u);
+    assert_int_equal(c.r, -1);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -797,6 +1219,16 @@ int main(void)
         cmocka_unit_test(test_extreme_raw_inputs_for_many_steps),
         cmocka_unit_test(test_extreme_raw_inputs_for_many_steps_default_calibration),
         cmocka_unit_test(test_int32_extreme_inputs_saturate_with_flags),
+        cmocka_unit_test(test_params_check_each_condition_at_its_bound),
+        cmocka_unit_test(test_corner_index_out_of_range_selects_corner_0),
+        cmocka_unit_test(test_refused_params_reset_and_clear_keep_bad_params),
+        cmocka_unit_test(test_leakage_decays_rho_hat_exactly),
+        cmocka_unit_test(test_rho_hat_projection_at_both_bounds),
+        cmocka_unit_test(test_s_clamp_at_s_max),
+        cmocka_unit_test(test_delta_plus_x_tilde_saturates_with_flag),
+        cmocka_unit_test(test_damping_split_filter_and_f_c_zero),
+        cmocka_unit_test(test_damping_split_difference_saturates_with_flag),
+        cmocka_unit_test(test_reference_filter_r_saturates_with_flag),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }
