@@ -132,8 +132,8 @@ typedef enum {
 struct rx_check;
 /* Effect of a frame that passed the table's checks; returns true if accepted (counts its own rejections). */
 typedef bool (*rx_handler)(frac_app *app, const struct rx_check *chk, const uint8_t *payload, uint32_t now_us);
-/* Generated-codec unpack of one sensor message into the common layout; returns the unpack's status (0 = ok). */
-typedef int (*sensor_decoder)(const uint8_t *payload, size_t len, sensor_frame *out);
+/* Generated-codec unpack of one sensor message into the common layout; false if the unpack fails. */
+typedef bool (*sensor_decoder)(const uint8_t *payload, size_t len, sensor_frame *out);
 
 typedef struct rx_check {
     uint16_t id;             /* 11-bit CAN ID */
@@ -154,13 +154,16 @@ typedef struct rx_check {
 static bool on_sensor(frac_app *app, const rx_check *chk, const uint8_t *payload, uint32_t now_us);
 static bool on_tester(frac_app *app, const rx_check *chk, const uint8_t *payload, uint32_t now_us);
 
-/* Branch-free apart from the range checks: on an unpack error *out holds zeroes and the caller (on_sensor,
- * the one place that checks the status) rejects the frame before reading *out. */
+/* The unpack of the row's own length cannot fail (on_sensor checks the length first); the check stays, in
+ * each decoder: zero-initialising the struct instead, to have one check in on_sensor, cost 56 bytes of M0+
+ * flash per the 4 decoders, more than the ecu_app budget had left. */
 #define DEFINE_SENSOR_DECODER(name, msg)                                                     \
-    static int name(const uint8_t *payload, size_t len, sensor_frame *out)                   \
+    static bool name(const uint8_t *payload, size_t len, sensor_frame *out)                  \
     {                                                                                        \
-        struct frac_can_##msg##_t m = { 0 };                                                 \
-        const int status = frac_can_##msg##_unpack(&m, payload, len);                        \
+        struct frac_can_##msg##_t m;                                                         \
+        if (frac_can_##msg##_unpack(&m, payload, len) != 0) {                                \
+            return false;                                                                    \
+        }                                                                                    \
         out->fault = (m.sensor_fault != 0u);                                                 \
         out->in_range = frac_can_##msg##_deflection_is_in_range(m.deflection) &&             \
                         frac_can_##msg##_deflection_rate_is_in_range(m.deflection_rate) &&   \
@@ -168,7 +171,7 @@ static bool on_tester(frac_app *app, const rx_check *chk, const uint8_t *payload
         out->sample.deflection = m.deflection;                                               \
         out->sample.deflection_rate = m.deflection_rate;                                     \
         out->sample.velocity = m.velocity;                                                   \
-        return status;                                                                       \
+        return true;                                                                         \
     }
 
 DEFINE_SENSOR_DECODER(decode_sensor_fl, sensor_fl)
@@ -420,7 +423,7 @@ static bool on_sensor(frac_app *app, const rx_check *chk, const uint8_t *payload
     sensor_frame sf;
     bool still;
 
-    if (chk->decode(payload, chk->len, &sf) != 0) {
+    if (!chk->decode(payload, chk->len, &sf)) {
         reject(app, chk, &app->counters.wrong_length, FRAC_APP_E2E_ERROR, FRAC_APP_TESTER_NONE,
                FRAC_APP_FAULT_BAD_FRAMES); /* unreachable: length checked before */
         return false;

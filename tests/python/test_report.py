@@ -26,10 +26,10 @@ import pytest
 
 from frac.calibration import DEFAULT_CALIBRATION_PATH
 from frac.cli import main
+from frac.frf.closed_loop import DwellSettings
 from frac.frontier.measure import STANDARD_CASES
 from frac.report.claims import CLAIMS, FAILS, HOLDS, PARTLY
 from frac.report.cli import make_report
-from frac.frf.closed_loop import DwellSettings
 from frac.report.config import QUICK
 from frac.report.sections import FIGURES
 
