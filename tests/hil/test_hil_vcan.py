@@ -239,8 +239,19 @@ def test_frac_ecu_flags_a_masquerade_of_its_own_id(attack_tool: Path) -> None:
     assert c["masquerade"] == 20 and doc["masquerade_seen"] >= 1
 
 
+def _attack_undisturbed(tool: Path, scenario: str, *ecu_args: str) -> tuple[dict[str, Any], dict[str, int]]:
+    """:func:`_attack`, run once more when every corner timed out: then the VM stopped the genuine senders for at
+    least 3 periods, and what the run shows is that stall (and what the ECU did after it), not its reaction to the
+    attack. The second run's result is asserted whatever it shows."""
+    doc, c = _attack(tool, scenario, *ecu_args)
+    if c.get("timeout", 0) >= 4:
+        print(f"attack_vcan {scenario}: every corner timed out (the VM stalled the genuine senders); running it again")
+        doc, c = _attack(tool, scenario, *ecu_args)
+    return doc, c
+
+
 def test_frac_ecu_never_uses_a_forged_or_implausible_sensor_sample(attack_tool: Path, figures: dict[str, Any]) -> None:
-    doc, c = _attack(attack_tool, "sensor")
+    doc, c = _attack_undisturbed(attack_tool, "sensor")
     figures["attack_sensor"] = {k: doc[k] for k in ("fl_max_step_implausible", "fl_force_end_implausible")}
     # a forged FL frame racing each genuine one: the pair is too close, neither is used, FL degrades TOO_FAST (a
     # genuine frame the VM delayed past the minimum gap after its forgery is refused as a repeated counter instead)
