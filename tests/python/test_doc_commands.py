@@ -120,20 +120,19 @@ def frac_commands(path: Path) -> list[DocCommand]:
 def _commands_in(block: Block) -> list[DocCommand]:
     found: list[DocCommand] = []
     for line, text in _logical_lines(block):
-        if True:
-            lexer = shlex.shlex(text, posix=True, punctuation_chars=";&|<>")
-            lexer.whitespace_split = True
-            lexer.commenters = "#"
-            try:
-                tokens = list(lexer)
-            except ValueError:  # not shell (an output listing with a stray quote)
-                continue
-            for segment in _segments(tokens):
-                while segment and re.fullmatch(r"[A-Z_][A-Z0-9_]*=.*", segment[0]):
-                    segment = segment[1:]  # FOO=1 frac ...
-                if segment and segment[0] in FRAC_PROGRAMS:
-                    where = f"{block.path.relative_to(ROOT)}:{line}"
-                    found.append(DocCommand(where, shlex.join(segment), tuple(segment[1:])))
+        lexer = shlex.shlex(text, posix=True, punctuation_chars=";&|<>")
+        lexer.whitespace_split = True
+        lexer.commenters = "#"
+        try:
+            tokens = list(lexer)
+        except ValueError:  # not shell (an output listing with a stray quote)
+            continue
+        for segment in _segments(tokens):
+            while segment and re.fullmatch(r"[A-Z_][A-Z0-9_]*=.*", segment[0]):
+                segment = segment[1:]  # FOO=1 frac ...
+            if segment and segment[0] in FRAC_PROGRAMS:
+                where = f"{block.path.relative_to(ROOT)}:{line}"
+                found.append(DocCommand(where, shlex.join(segment), tuple(segment[1:])))
     return found
 
 
