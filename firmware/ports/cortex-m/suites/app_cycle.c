@@ -40,6 +40,7 @@
 #include "frac_runner.h"
 #include "frac_secoc.h"
 #include "frac_target_vectors.h"
+#include "suite_frames.h"
 
 /* The ECU context; budgets.json "ecu_app_state" sums symbols named frac_state_app*. */
 static frac_app frac_state_app;
@@ -93,43 +94,6 @@ static void init_app(void)
 
 /* ---- frames ---------------------------------------------------------------- */
 
-static void put_le16(uint8_t *p, int16_t v)
-{
-    const uint16_t u = (uint16_t)v;
-    p[0] = (uint8_t)(u & 0xFFu);
-    p[1] = (uint8_t)(u >> 8);
-}
-
-/* SensorXX: byte 0 Crc, byte 1 Counter (bits 0-3) | SensorFault (bit 4) = 0, then 3 x int16 LE. */
-static void pack_sensor(frac_can_frame *f, uint16_t id, const int16_t *raw3, uint8_t counter)
-{
-    memset(f, 0, sizeof *f);
-    f->id = id;
-    f->flags = (uint8_t)(FRAC_CAN_FLAG_FD | FRAC_CAN_FLAG_BRS);
-    f->len = 8u;
-    f->data[1] = (uint8_t)(counter & 0x0Fu);
-    put_le16(&f->data[2], raw3[0]);
-    put_le16(&f->data[4], raw3[1]);
-    put_le16(&f->data[6], raw3[2]);
-    (void)frac_e2e_seal(id, f->data, 8u);
-}
-
-/* Little-endian (Intel) signed signal of `len` bits at bit `start` of an 8-byte payload. */
-static int32_t le_signal(const uint8_t *d, uint32_t start, uint32_t len)
-{
-    uint64_t word = 0u;
-    uint32_t i;
-    uint64_t v;
-    for (i = 0u; i < 8u; ++i) {
-        word |= (uint64_t)d[i] << (8u * i);
-    }
-    v = (word >> start) & ((1u << len) - 1u);
-    if ((v >> (len - 1u)) != 0u) {
-        return (int32_t)((int64_t)v - ((int64_t)1 << len));
-    }
-    return (int32_t)v;
-}
-
 typedef struct {
     frac_app *app;
     frac_can_frame frames[FRAC_N_CORNERS];
@@ -182,7 +146,7 @@ static void run_app_case(const char *case_name, uint32_t first, uint32_t rows)
         int32_t v[FRAC_N_CORNERS + 3u];
 
         for (i = 0u; i < FRAC_N_CORNERS; ++i) {
-            pack_sensor(&ctx.frames[i], k_sensor_ids[i], &row[3u * i], (uint8_t)(k & 0x0Fu));
+            frac_suite_sensor_frame(&ctx.frames[i], k_sensor_ids[i], &row[3u * i], (uint8_t)(k & 0x0Fu));
             in[i] = frac_input_from_raw(row[3u * i], row[(3u * i) + 1u], row[(3u * i) + 2u]);
         }
         ctx.now_us = (k + 1u) * PERIOD_US;
@@ -204,7 +168,7 @@ static void run_app_case(const char *case_name, uint32_t first, uint32_t rows)
         frac_controller_step(&s_law, in, out);
 
         for (i = 0u; i < FRAC_N_CORNERS; ++i) {
-            v[i] = le_signal(s_tx.actuator.data, 12u + 13u * i, 13u);
+            v[i] = frac_suite_le_signal(s_tx.actuator.data, 12u + 13u * i, 13u);
             FRAC_CHECK_EQ(v[i], frac_output_step(&s_out[i], out[i].force_raw)); /* ECU = law + output stage */
         }
         v[FRAC_N_CORNERS] = s_tx.actuator.data[1] & 0x0F;
@@ -296,7 +260,7 @@ static void case_app_faults(void)
             if (i == FRAC_CORNER_FR && k >= 150u && k < 160u) { /* FR: implausible +-0.16 m alternation */
                 raw3[0] = (int16_t)((k % 2u) ? 32000 : -32000);
             }
-            pack_sensor(&f, k_sensor_ids[i], raw3, (uint8_t)(k & 0x0Fu));
+            frac_suite_sensor_frame(&f, k_sensor_ids[i], raw3, (uint8_t)(k & 0x0Fu));
             if (i == FRAC_CORNER_FL && k >= 100u && k < 105u) {
                 continue; /* FL dropped for 5 periods: held, timeout, recovery */
             }
@@ -324,7 +288,7 @@ static void case_app_faults(void)
         }
         (void)frac_app_tick(&frac_state_app, t0 + PERIOD_US);
         for (i = 0u; i < FRAC_N_CORNERS; ++i) {
-            v[i] = le_signal(s_tx.actuator.data, 12u + 13u * i, 13u);
+            v[i] = frac_suite_le_signal(s_tx.actuator.data, 12u + 13u * i, 13u);
             v[FRAC_N_CORNERS + i] = (int32_t)frac_app_corner_status(&frac_state_app, i);
             v[2u * FRAC_N_CORNERS + i] = (int32_t)frac_app_corner_reason(&frac_state_app, i);
         }
@@ -471,7 +435,7 @@ static void case_e2e_crc(void)
 {
     crc_ctx c;
     int32_t v[2];
-    pack_sensor(&c.frame, FRAC_CAN_SENSOR_FL_FRAME_ID, frac_tv_raw[FRAC_TV_REGION_ISO8608C_FIRST + 700u], 7u);
+    frac_suite_sensor_frame(&c.frame, FRAC_CAN_SENSOR_FL_FRAME_ID, frac_tv_raw[FRAC_TV_REGION_ISO8608C_FIRST + 700u], 7u);
     c.sink = 0u;
     (void)frac_report_cost("e2e_frame_crc", run_crc, &c, 100u);
     v[0] = c.frame.data[0];

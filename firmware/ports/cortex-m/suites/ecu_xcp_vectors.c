@@ -62,6 +62,7 @@
 #include "frac_guard.h"
 #include "frac_runner.h"
 #include "frac_target_vectors.h"
+#include "suite_frames.h"
 
 /* ---- the ECU: budgets.json "ecu_xcp_state" sums symbols named frac_state_ecu_xcp* -------------- */
 
@@ -184,13 +185,6 @@ static const uint16_t k_sensor_ids[FRAC_N_CORNERS] = {
     FRAC_CAN_SENSOR_RR_FRAME_ID,
 };
 
-static void put_le16(uint8_t *p, int16_t v)
-{
-    const uint16_t u = (uint16_t)v;
-    p[0] = (uint8_t)(u & 0xFFu);
-    p[1] = (uint8_t)(u >> 8);
-}
-
 /* The port's receive path: XCP first (an XCP frame never reaches the app's rx checks), then the app. */
 static void port_receive(const frac_can_frame *f, uint32_t now_us)
 {
@@ -206,15 +200,7 @@ static void app_step(void)
     uint32_t i;
     for (i = 0u; i < FRAC_N_CORNERS; ++i) {
         frac_can_frame f;
-        memset(&f, 0, sizeof f);
-        f.id = k_sensor_ids[i];
-        f.flags = (uint8_t)(FRAC_CAN_FLAG_FD | FRAC_CAN_FLAG_BRS);
-        f.len = 8u;
-        f.data[1] = (uint8_t)(s_rig.step & 0x0Fu);
-        put_le16(&f.data[2], row[3u * i]);
-        put_le16(&f.data[4], row[(3u * i) + 1u]);
-        put_le16(&f.data[6], row[(3u * i) + 2u]);
-        (void)frac_e2e_seal((uint16_t)f.id, f.data, 8u);
+        frac_suite_sensor_frame(&f, k_sensor_ids[i], &row[3u * i], (uint8_t)(s_rig.step & 0x0Fu));
         port_receive(&f, s_rig.now_us + 100u * (i + 1u));
     }
     s_rig.now_us += PERIOD_US;
@@ -226,22 +212,6 @@ static void run_step_done(void *p)
 {
     (void)p;
     frac_ecu_xcp_step_done(&frac_state_ecu_xcp, s_rig.now_us);
-}
-
-/* Little-endian signed signal of `len` bits at bit `start` of an 8-byte payload (ActuatorCmd forces). */
-static int32_t le_signal(const uint8_t *d, uint32_t start, uint32_t len)
-{
-    uint64_t word = 0u;
-    uint32_t i;
-    uint64_t v;
-    for (i = 0u; i < 8u; ++i) {
-        word |= (uint64_t)d[i] << (8u * i);
-    }
-    v = (word >> start) & ((1u << len) - 1u);
-    if ((v >> (len - 1u)) != 0u) {
-        return (int32_t)((int64_t)v - ((int64_t)1 << len));
-    }
-    return (int32_t)v;
 }
 
 /* ---- the recorded requests ------------------------------------------------------------------------ */
@@ -577,7 +547,7 @@ static void case_daq(void)
             v[m++] = s_rig.tx.xcp[i].data[0]; /* PID = absolute ODT number */
         }
         for (i = 0u; i < FRAC_N_CORNERS; ++i) {
-            v[m++] = le_signal(s_rig.tx.actuator.data, 12u + 13u * i, 13u);
+            v[m++] = frac_suite_le_signal(s_rig.tx.actuator.data, 12u + 13u * i, 13u);
         }
         frac_emit_i32(n++, v, m);
         /* ODT 0: PID, timestamp (the step's time), then the cycle counter of this step */
